@@ -1,0 +1,500 @@
+"""YAML case -> validated, typed case (SPEC.md section 6).
+
+`load_case(path)` reads a file (following `extends:`), `parse_case(text, source)` a string.
+Every key has a default except `fin.layers`; unknown keys, wrong types and non-physical
+values raise `ConfigError`, whose message names the file and the key path.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .materials import RULES, Orthotropic, is_positive_definite
+
+
+class ConfigError(ValueError):
+    """A config that cannot be run: `file: key.path: what is wrong`."""
+
+    def __init__(self, source: str, key: str, message: str):
+        self.source, self.key, self.message = str(source), key, message
+        super().__init__(f"{source}: {key}: {message}" if key else f"{source}: {message}")
+
+
+DEFAULTS: dict[str, Any] = {
+    "name": None,
+    "extends": None,
+    "fin": {
+        "thickness": 5.8e-3,
+        "material": "ply",
+        "root": "center",
+        "pivot": "root-mid",
+        "layers": None,
+    },
+    "materials": {
+        "ply": {
+            "micromechanics": {
+                "rule": "mixtures",
+                "fiber_fraction": 0.6,
+                "fiber": {"E": 38.0e9, "nu": 0.22, "density": 1950.0},
+                "matrix": {"E": 3.45e9, "nu": 0.30, "density": 1200.0},
+            }
+        }
+    },
+    "section": "plane-strain",
+    "water": {"density": 1000.0, "sound_speed": 1450.0},
+    "pool": {
+        "length": 5.0,
+        "depth": 2.0,
+        "boundaries": {"top": "free", "bottom": "rigid", "left": "rigid", "right": "rigid"},
+    },
+    "mesh": {"fin_size": "auto", "far_size": 0.1, "grading": 0.5},
+    "modal": {"modes": 8, "media": ["vacuum", "water"]},
+    "dynamic": {
+        "kinematics": {"pitch_amplitude": 40.0, "heave_amplitude": 0.7, "phase": 90.0,
+                       "frequency": 0.225},
+        "duration": 10.0,
+        "time_step": 0.01,
+        "scheme": "newmark",
+        "rho_inf": 0.9,
+        "start": "quasi-static",
+        "damping": {"mass": 0.0, "stiffness": 0.0},
+        "save_every": 10,
+    },
+    "output": "results/{name}.h5",
+}
+
+LAYER_KEYS = ("length", "angle", "thickness", "material")
+ORTHO_KEYS = ("E1", "E2", "E3", "G12", "G13", "G23", "nu12", "nu13", "nu23", "density")
+MICRO_KEYS = ("rule", "fiber_fraction", "fiber", "matrix")
+PHASE_KEYS = ("E", "nu", "density")
+MEDIA = ("vacuum", "water", "water-incompressible")
+BOUNDARY_KINDS = ("free", "rigid", "absorbing")
+SIDES = ("top", "bottom", "left", "right")
+
+
+# ----------------------------------------------------------------------------- typed case
+
+@dataclass(frozen=True)
+class Ply:
+    length: float      # m
+    angle: float       # deg, from the fin axis in the mean plane
+    thickness: float   # m
+    material: str
+
+
+@dataclass(frozen=True)
+class Fin:
+    layers: tuple[Ply, ...]
+    root: tuple[float, float]    # bottom-left corner of ply 1 [m]
+    pivot: tuple[float, float]   # ankle O [m]
+
+    @property
+    def height(self) -> float:
+        return sum(p.thickness for p in self.layers)
+
+    @property
+    def length(self) -> float:
+        return self.layers[0].length
+
+
+@dataclass(frozen=True)
+class Pool:
+    length: float
+    depth: float
+    boundaries: dict[str, str]
+
+
+@dataclass(frozen=True)
+class MeshSizes:
+    fin_size: float
+    far_size: float
+    grading: float
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    pitch_amplitude: float   # deg
+    heave_amplitude: float   # m
+    phase: float             # deg
+    frequency: float         # Hz
+
+
+@dataclass(frozen=True)
+class Dynamic:
+    kinematics: Kinematics
+    duration: float
+    time_step: float
+    scheme: str
+    rho_inf: float
+    start: str
+    damping_mass: float
+    damping_stiffness: float
+    save_every: int
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    source: str
+    fin: Fin
+    materials: dict[str, Orthotropic]
+    section: str
+    water_density: float
+    sound_speed: float
+    pool: Pool
+    mesh: MeshSizes
+    modes: int
+    media: tuple[str, ...]
+    dynamic: Dynamic
+    output: str
+    resolved: dict = field(repr=False, compare=False)
+
+    @property
+    def output_path(self) -> Path:
+        return Path(self.output.format(name=self.name))
+
+    def resolved_yaml(self) -> str:
+        return yaml.safe_dump(self.resolved, sort_keys=False)
+
+
+# ----------------------------------------------------------------------------- loading
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads 38e9 and 38.0e9 as numbers (YAML 1.1 wants 38.0e+9)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*\.[0-9_]*|\.[0-9_]+|[0-9][0-9_]*)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def _read_yaml(path: Path, source: str) -> dict:
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError(source, "", "file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(source, "", f"cannot read the file ({exc.__class__.__name__})") from None
+    return _parse_yaml(text, source)
+
+
+def _parse_yaml(text: str, source: str) -> dict:
+    try:
+        data = yaml.load(text, Loader=_Loader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or "invalid syntax"
+        raise ConfigError(source, "", f"not valid YAML{where}: {problem}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(source, "", f"expected a mapping of keys at the top, got {type(data).__name__}")
+    return data
+
+
+def deep_merge(base: dict, over: dict) -> dict:
+    """Merge `over` into a copy of `base`; mappings merge key by key, anything else replaces."""
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = deep_merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def _resolve_extends(data: dict, path: Path | None, source: str, chain: tuple = ()) -> dict:
+    parent = data.get("extends")
+    if parent is None:
+        return data
+    if not isinstance(parent, str) or not parent:
+        raise ConfigError(source, "extends", "expected a file name relative to this file")
+    base_dir = path.parent if path is not None else Path.cwd()
+    ppath = (base_dir / parent).resolve()
+    if ppath in chain:
+        raise ConfigError(source, "extends", f"'{parent}' extends itself through a loop")
+    if not ppath.exists():
+        raise ConfigError(source, "extends", f"file '{parent}' not found (looked for {ppath})")
+    pdata = _read_yaml(ppath, str(ppath))
+    pdata = _resolve_extends(pdata, ppath, str(ppath), chain + (ppath,))
+    merged = deep_merge({k: v for k, v in pdata.items() if k not in ("extends", "name")},
+                        {k: v for k, v in data.items() if k != "extends"})
+    return merged
+
+
+def load_case(path: str | Path, overrides: dict | None = None) -> Case:
+    """Read a YAML case file, follow `extends:`, apply `overrides` (a nested dict), validate."""
+    path = Path(path)
+    source = str(path)
+    data = _read_yaml(path, source)
+    data = _resolve_extends(data, path, source, (path.resolve(),))
+    if overrides:
+        data = deep_merge(data, overrides)
+    return build_case(data, source, default_name=path.stem)
+
+
+def parse_case(text: str, source: str = "<string>", overrides: dict | None = None) -> Case:
+    """Validate a YAML string (extends resolved relative to the working directory)."""
+    data = _parse_yaml(text, source)
+    data = _resolve_extends(data, None, source)
+    if overrides:
+        data = deep_merge(data, overrides)
+    return build_case(data, source, default_name="case")
+
+
+# ----------------------------------------------------------------------------- validation
+
+class _Checker:
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, key: str, message: str):
+        raise ConfigError(self.source, key, message)
+
+    def keys(self, value, allowed, key: str) -> dict:
+        if not isinstance(value, dict):
+            self.fail(key, f"expected a mapping, got {_typename(value)}")
+        for k in value:
+            if k not in allowed:
+                close = difflib.get_close_matches(str(k), [str(a) for a in allowed], n=1)
+                hint = f" (did you mean '{close[0]}'?)" if close else f" (known: {', '.join(map(str, allowed))})"
+                self.fail(_join(key, k), f"unknown key{hint}")
+        return value
+
+    def number(self, value, key: str, *, positive=False, nonneg=False, lo=None, hi=None,
+               lo_open=False, hi_open=False) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(key, f"expected a number, got {_typename(value)}"
+                           + (f" {value!r}" if isinstance(value, str) else ""))
+        v = float(value)
+        if not math.isfinite(v):
+            self.fail(key, "must be a finite number")
+        if positive and v <= 0:
+            self.fail(key, "must be > 0")
+        if nonneg and v < 0:
+            self.fail(key, "must be >= 0")
+        if lo is not None and (v <= lo if lo_open else v < lo):
+            self.fail(key, f"must be {'>' if lo_open else '>='} {lo}")
+        if hi is not None and (v >= hi if hi_open else v > hi):
+            self.fail(key, f"must be {'<' if hi_open else '<='} {hi}")
+        return v
+
+    def integer(self, value, key: str, lo: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(key, f"expected a whole number, got {_typename(value)}")
+        if value < lo:
+            self.fail(key, f"must be >= {lo}")
+        return int(value)
+
+    def choice(self, value, key: str, choices) -> str:
+        if not isinstance(value, str) or value not in choices:
+            self.fail(key, f"expected one of {', '.join(choices)}, got {value!r}")
+        return value
+
+    def point(self, value, key: str, keyword: str) -> tuple[float, float] | None:
+        if value == keyword:
+            return None
+        if not isinstance(value, (list, tuple)) or len(value) != 2:
+            self.fail(key, f"expected '{keyword}' or a point [x, y] in metres")
+        return (self.number(value[0], f"{key}[0]"), self.number(value[1], f"{key}[1]"))
+
+
+def _typename(v) -> str:
+    if v is None:
+        return "nothing"
+    return {bool: "true/false", str: "text", list: "a list", dict: "a mapping",
+            int: "a number", float: "a number"}.get(type(v), type(v).__name__)
+
+
+def _join(key: str, sub) -> str:
+    return f"{key}.{sub}" if key else str(sub)
+
+
+def _check_tree(ck: _Checker, data: dict, defaults: dict, key: str):
+    """Unknown keys anywhere in the fixed part of the tree (not materials, layers)."""
+    ck.keys(data, list(defaults), key)
+    for k, v in data.items():
+        d = defaults[k]
+        if isinstance(d, dict) and k not in ("materials",) and not (key == "" and k in ("name",)):
+            _check_tree(ck, v, d, _join(key, k))
+
+
+def _material(ck: _Checker, value, key: str) -> Orthotropic:
+    ck.keys(value, ["micromechanics", "orthotropic"], key)
+    if len(value) != 1:
+        ck.fail(key, "give exactly one of 'micromechanics' or 'orthotropic'")
+    if "orthotropic" in value:
+        k = _join(key, "orthotropic")
+        o = ck.keys(value["orthotropic"], ORTHO_KEYS, k)
+        for name in ORTHO_KEYS:
+            if name not in o:
+                ck.fail(_join(k, name), "required")
+        vals = {n: ck.number(o[n], _join(k, n), positive=not n.startswith("nu")) for n in ORTHO_KEYS}
+        m = Orthotropic(**vals)
+        where = k
+    else:
+        k = _join(key, "micromechanics")
+        mm = ck.keys(value["micromechanics"], MICRO_KEYS, k)
+        mm = deep_merge(DEFAULTS["materials"]["ply"]["micromechanics"], mm)
+        rule = ck.choice(mm["rule"], _join(k, "rule"), tuple(RULES))
+        Vf = ck.number(mm["fiber_fraction"], _join(k, "fiber_fraction"), lo=0, hi=1,
+                       lo_open=True, hi_open=True)
+        ph = {}
+        for phase in ("fiber", "matrix"):
+            pk = _join(k, phase)
+            p = ck.keys(mm[phase], PHASE_KEYS, pk)
+            ph[phase] = (ck.number(p["E"], _join(pk, "E"), positive=True),
+                         ck.number(p["nu"], _join(pk, "nu"), lo=-1, hi=0.5, lo_open=True, hi_open=True),
+                         ck.number(p["density"], _join(pk, "density"), positive=True))
+        m = RULES[rule](Vf, *ph["fiber"], *ph["matrix"])
+        where = k
+    if not is_positive_definite(m):
+        ck.fail(where, "these constants give a ply stiffness that is not positive definite "
+                       "(check the Poisson ratios against the moduli)")
+    return m
+
+
+def build_case(data: dict, source: str, default_name: str = "case") -> Case:
+    """Fill defaults, check every key and value, return a typed `Case`."""
+    ck = _Checker(source)
+    _check_tree(ck, data, DEFAULTS, "")
+    # Materials replace the default set only by name: a file that defines 'carbon' keeps 'ply'.
+    user_materials = data.get("materials", {})
+    ck.keys(user_materials, list(user_materials), "materials")
+    cfg = deep_merge({k: v for k, v in DEFAULTS.items() if k != "materials"},
+                     {k: v for k, v in data.items() if k != "materials"})
+    cfg["materials"] = deep_merge(DEFAULTS["materials"], {})
+    for mname, mval in user_materials.items():
+        cfg["materials"][mname] = copy.deepcopy(mval)
+
+    name = cfg["name"] if cfg["name"] is not None else default_name
+    if not isinstance(name, str) or not name or any(c in name for c in "/\\"):
+        ck.fail("name", "expected a plain name (no slashes)")
+    cfg["name"] = name
+    cfg.pop("extends", None)
+
+    materials = {}
+    for mname, mval in cfg["materials"].items():
+        materials[str(mname)] = _material(ck, mval, _join("materials", mname))
+
+    # Fin and plies.
+    f = cfg["fin"]
+    e = ck.number(f["thickness"], "fin.thickness", positive=True)
+    fin_mat = f["material"]
+    if not isinstance(fin_mat, str) or fin_mat not in materials:
+        ck.fail("fin.material", f"unknown material {fin_mat!r} (defined: {', '.join(materials)})")
+    layers = f["layers"]
+    if layers is None:
+        ck.fail("fin.layers", "required: the plies from bottom (ply 1) to top")
+    if not isinstance(layers, list):
+        ck.fail("fin.layers", f"expected a list of plies, got {_typename(layers)}")
+    if not layers:
+        ck.fail("fin.layers", "must hold at least one ply")
+    n = len(layers)
+    plies = []
+    for i, lay in enumerate(layers):
+        k = f"fin.layers[{i}]"
+        ck.keys(lay, LAYER_KEYS, k)
+        if "length" not in lay:
+            ck.fail(_join(k, "length"), "required")
+        length = ck.number(lay["length"], _join(k, "length"), positive=True)
+        angle = ck.number(lay.get("angle", 0.0), _join(k, "angle"), lo=-360, hi=360)
+        t = ck.number(lay.get("thickness", e / n), _join(k, "thickness"), positive=True)
+        mat = lay.get("material", fin_mat)
+        if not isinstance(mat, str) or mat not in materials:
+            ck.fail(_join(k, "material"), f"unknown material {mat!r} (defined: {', '.join(materials)})")
+        if plies and length > plies[-1].length:
+            ck.fail(_join(k, "length"), f"{length} m is longer than the ply below it "
+                                        f"({plies[-1].length} m): each ply must lie on the one below")
+        plies.append(Ply(length, angle, t, mat))
+    height = sum(p.thickness for p in plies)
+
+    section = ck.choice(cfg["section"], "section", ("plane-strain", "plane-stress"))
+    rho0 = ck.number(cfg["water"]["density"], "water.density", positive=True)
+    c0 = ck.number(cfg["water"]["sound_speed"], "water.sound_speed", positive=True)
+
+    L = ck.number(cfg["pool"]["length"], "pool.length", positive=True)
+    H = ck.number(cfg["pool"]["depth"], "pool.depth", positive=True)
+    b = cfg["pool"]["boundaries"]
+    bounds = {s: ck.choice(b[s], f"pool.boundaries.{s}", BOUNDARY_KINDS) for s in SIDES}
+
+    root = ck.point(f["root"], "fin.root", "center")
+    if root is None:
+        root = ((L - plies[0].length) / 2, H / 2 - height / 2)
+    x0, y0 = root
+    if not (0 < x0 and x0 + plies[0].length < L and 0 < y0 and y0 + height < H):
+        ck.fail("fin.root", f"the fin [{x0:g}, {x0 + plies[0].length:g}] x [{y0:g}, {y0 + height:g}] m "
+                            f"must lie inside the pool [0, {L:g}] x [0, {H:g}] m without touching a side")
+    pivot = ck.point(f["pivot"], "fin.pivot", "root-mid")
+    if pivot is None:
+        pivot = (x0, y0 + height / 2)
+
+    m = cfg["mesh"]
+    thinnest = min(p.thickness for p in plies)
+    if m["fin_size"] == "auto":
+        fin_size = thinnest / 2
+    else:
+        fin_size = ck.number(m["fin_size"], "mesh.fin_size", positive=True)
+        if fin_size > thinnest:
+            ck.fail("mesh.fin_size", f"{fin_size:g} m is larger than the thinnest ply "
+                                     f"({thinnest:g} m): at least one element through every ply")
+    far = ck.number(m["far_size"], "mesh.far_size", positive=True)
+    if far < fin_size:
+        ck.fail("mesh.far_size", f"must not be smaller than fin_size ({fin_size:g} m)")
+    grading = ck.number(m["grading"], "mesh.grading", positive=True)
+
+    modes = ck.integer(cfg["modal"]["modes"], "modal.modes", 1)
+    media = cfg["modal"]["media"]
+    if isinstance(media, str):
+        media = [media]
+    if not isinstance(media, list) or not media:
+        ck.fail("modal.media", f"expected a list of {', '.join(MEDIA)}")
+    media = tuple(ck.choice(md, f"modal.media[{i}]", MEDIA) for i, md in enumerate(media))
+
+    d = cfg["dynamic"]
+    kin = d["kinematics"]
+    kinematics = Kinematics(
+        ck.number(kin["pitch_amplitude"], "dynamic.kinematics.pitch_amplitude", lo=-180, hi=180),
+        ck.number(kin["heave_amplitude"], "dynamic.kinematics.heave_amplitude"),
+        ck.number(kin["phase"], "dynamic.kinematics.phase", lo=-360, hi=360),
+        ck.number(kin["frequency"], "dynamic.kinematics.frequency", nonneg=True),
+    )
+    duration = ck.number(d["duration"], "dynamic.duration", positive=True)
+    dt = ck.number(d["time_step"], "dynamic.time_step", positive=True)
+    if dt >= duration:
+        ck.fail("dynamic.time_step", f"must be below dynamic.duration ({duration:g} s)")
+    dyn = Dynamic(
+        kinematics, duration, dt,
+        ck.choice(d["scheme"], "dynamic.scheme", ("newmark", "generalized-alpha")),
+        ck.number(d["rho_inf"], "dynamic.rho_inf", lo=0, hi=1),
+        ck.choice(d["start"], "dynamic.start", ("quasi-static", "rest")),
+        ck.number(d["damping"]["mass"], "dynamic.damping.mass", nonneg=True),
+        ck.number(d["damping"]["stiffness"], "dynamic.damping.stiffness", nonneg=True),
+        ck.integer(d["save_every"], "dynamic.save_every", 1),
+    )
+    output = cfg["output"]
+    if not isinstance(output, str) or not output:
+        ck.fail("output", "expected a file path such as results/{name}.h5")
+    try:
+        output.format(name=name)
+    except (KeyError, IndexError, ValueError):
+        ck.fail("output", "only the placeholder {name} is known")
+
+    return Case(
+        name=name, source=source,
+        fin=Fin(tuple(plies), (x0, y0), pivot),
+        materials=materials, section=section, water_density=rho0, sound_speed=c0,
+        pool=Pool(L, H, bounds), mesh=MeshSizes(fin_size, far, grading),
+        modes=modes, media=media, dynamic=dyn, output=output, resolved=cfg,
+    )
