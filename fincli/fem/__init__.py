@@ -1,0 +1,1 @@
+"""Finite-element building blocks: reference elements, quadrature, vectorised assembly."""

@@ -1,0 +1,272 @@
+"""Pool-and-fin geometry and its triangle mesh, built with the gmsh Python API (OCC kernel).
+
+The pool rectangle [0, L] x [0, H] is fragmented with one rectangle per ply, which gives one
+conforming mesh of the water and the plies. Physical groups: `ply1` .. `plyN` and `water`
+(surfaces); `clamp` (the root edge), `wetted` (every fin edge touching water, root edge
+included) and `top`, `bottom`, `left`, `right` (pool sides). Element size is `fin_size` in the
+fin and grows linearly to `far_size` over the distance `grading` from the fin outline.
+
+The mesh is linear (3-node triangles); the P2 displacement nodes are added in `fem.elements`.
+A built mesh is written to `<mesh_dir>/<name>.msh` beside a key file and read back, not rebuilt,
+while the geometry and the sizes stay the same.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .config import Case
+
+MESH_FORMAT = 1  # bump when the way meshes are built changes
+SIDES = ("top", "bottom", "left", "right")
+
+
+class MeshError(RuntimeError):
+    """gmsh could not build or read a mesh."""
+
+
+@dataclass
+class Mesh:
+    """A conforming linear triangle mesh of the pool and the ply stack.
+
+    points:    (n, 2) coordinates [m]
+    triangles: (m, 3) vertex indices, counter-clockwise
+    region:    (m,) 0 for water, i for ply i (1-based, bottom ply first)
+    edges:     name -> (k, 2) vertex index pairs of the boundary group of that name
+    """
+
+    points: np.ndarray
+    triangles: np.ndarray
+    region: np.ndarray
+    edges: dict[str, np.ndarray]
+
+    @property
+    def n_plies(self) -> int:
+        return int(self.region.max())
+
+    def summary(self) -> dict:
+        """Counts per group and the smallest element, for `fin mesh`."""
+        p, t = self.points, self.triangles
+        e = np.concatenate([np.linalg.norm(p[t[:, i]] - p[t[:, (i + 1) % 3]], axis=1) for i in range(3)])
+        groups = {"water": int(np.sum(self.region == 0))}
+        for i in range(1, self.n_plies + 1):
+            groups[f"ply{i}"] = int(np.sum(self.region == i))
+        return {
+            "nodes": len(p),
+            "triangles": len(t),
+            "groups": groups,
+            "edges": {k: len(v) for k, v in self.edges.items()},
+            "smallest_edge": float(e.min()),
+            "largest_edge": float(e.max()),
+        }
+
+
+def mesh_key(case: Case) -> str:
+    """A digest of everything the mesh depends on."""
+    import gmsh
+
+    f = case.fin
+    data = {
+        "format": MESH_FORMAT,
+        "gmsh": gmsh.__version__,
+        "pool": [case.pool.length, case.pool.depth],
+        "root": list(f.root),
+        "plies": [[p.length, p.thickness] for p in f.layers],
+        "sizes": [case.mesh.fin_size, case.mesh.far_size, case.mesh.grading],
+    }
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def get_mesh(case: Case, mesh_dir: str | Path = "meshes", progress=None) -> tuple[Mesh, bool]:
+    """The case's mesh, read from `mesh_dir` when its key matches, else built and stored.
+
+    Returns (mesh, reused).
+    """
+    mesh_dir = Path(mesh_dir)
+    path = mesh_dir / f"{case.name}.msh"
+    keyfile = mesh_dir / f"{case.name}.key"
+    key = mesh_key(case)
+    if path.exists() and keyfile.exists() and keyfile.read_text().strip() == key:
+        try:
+            return read_msh(path), True
+        except MeshError:
+            pass  # unreadable: rebuild below
+    mesh_dir.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.msh")
+    try:
+        _build(case, tmp)
+        mesh = read_msh(tmp)
+        os.replace(tmp, path)
+        ktmp = keyfile.with_name(f".{keyfile.name}.{os.getpid()}.tmp")
+        ktmp.write_text(key + "\n")
+        os.replace(ktmp, keyfile)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return mesh, False
+
+
+def build_mesh(case: Case) -> Mesh:
+    """Build the mesh without touching the mesh cache (tests, benchmarks)."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "mesh.msh"
+        _build(case, p)
+        return read_msh(p)
+
+
+def _gmsh_session():
+    import gmsh
+
+    # interruptible=False keeps Python's own SIGINT handling (clean Ctrl-C).
+    gmsh.initialize(readConfigFiles=False, interruptible=False)
+    gmsh.option.setNumber("General.Terminal", 0)
+    gmsh.option.setNumber("General.NumThreads", 1)
+    return gmsh
+
+
+def _build(case: Case, path: Path) -> None:
+    gmsh = _gmsh_session()
+    try:
+        gmsh.model.add(case.name)
+        occ = gmsh.model.occ
+        L, H = case.pool.length, case.pool.depth
+        x0, y0 = case.fin.root
+        pool = occ.addRectangle(0, 0, 0, L, H)
+        plies, y = [], y0
+        for p in case.fin.layers:
+            plies.append(occ.addRectangle(x0, y, 0, p.length, p.thickness))
+            y += p.thickness
+        _, outmap = occ.fragment([(2, pool)], [(2, s) for s in plies])
+        occ.synchronize()
+        ply_surfs = [[t for d, t in outmap[1 + i] if d == 2] for i in range(len(plies))]
+        fin_set = {t for s in ply_surfs for t in s}
+        water = [t for d, t in gmsh.model.getEntities(2) if t not in fin_set]
+
+        def boundary(surfs):
+            return {abs(t) for d, t in gmsh.model.getBoundary([(2, s) for s in surfs], combined=False,
+                                                                  oriented=False)}
+
+        fin_curves, water_curves = boundary(fin_set), boundary(water)
+        wetted = sorted(fin_curves & water_curves)
+        tol = 1e-6 * max(L, H)  # OCC pads bounding boxes by its tolerance
+        clamp, sides = [], {s: [] for s in SIDES}
+        for c in sorted(fin_curves | water_curves):
+            xmin, ymin, _, xmax, ymax, _ = gmsh.model.getBoundingBox(1, c)
+            if c in fin_curves and abs(xmin - x0) < tol and abs(xmax - x0) < tol:
+                clamp.append(c)
+            if abs(ymax) < tol:
+                sides["bottom"].append(c)
+            elif abs(ymin - H) < tol:
+                sides["top"].append(c)
+            elif abs(xmax) < tol:
+                sides["left"].append(c)
+            elif abs(xmin - L) < tol:
+                sides["right"].append(c)
+
+        for i, s in enumerate(ply_surfs):
+            gmsh.model.addPhysicalGroup(2, s, name=f"ply{i + 1}")
+        gmsh.model.addPhysicalGroup(2, water, name="water")
+        gmsh.model.addPhysicalGroup(1, clamp, name="clamp")
+        gmsh.model.addPhysicalGroup(1, wetted, name="wetted")
+        for s in SIDES:
+            gmsh.model.addPhysicalGroup(1, sides[s], name=s)
+
+        # Size: fin_size inside the fin, then linear growth to far_size over `grading`.
+        ms = case.mesh
+        fld = gmsh.model.mesh.field
+        dist = fld.add("Distance")
+        fld.setNumbers(dist, "CurvesList", wetted)
+        fld.setNumber(dist, "Sampling", int(min(20000, max(20, 2 * case.fin.length / ms.fin_size))))
+        thr = fld.add("Threshold")
+        fld.setNumber(thr, "InField", dist)
+        fld.setNumber(thr, "SizeMin", ms.fin_size)
+        fld.setNumber(thr, "SizeMax", ms.far_size)
+        fld.setNumber(thr, "DistMin", 0.0)
+        fld.setNumber(thr, "DistMax", ms.grading)
+        const = fld.add("Constant")
+        fld.setNumber(const, "VIn", ms.fin_size)
+        fld.setNumber(const, "VOut", ms.far_size)
+        fld.setNumbers(const, "SurfacesList", sorted(fin_set))
+        fld.setNumber(const, "IncludeBoundary", 1)
+        mn = fld.add("Min")
+        fld.setNumbers(mn, "FieldsList", [thr, const])
+        fld.setAsBackgroundMesh(mn)
+        for opt in ("MeshSizeExtendFromBoundary", "MeshSizeFromPoints", "MeshSizeFromCurvature"):
+            gmsh.option.setNumber(f"Mesh.{opt}", 0)
+        gmsh.option.setNumber("Mesh.Algorithm", 6)
+        gmsh.option.setNumber("Mesh.RandomSeed", 1)
+        gmsh.model.mesh.generate(2)
+        gmsh.option.setNumber("Mesh.SaveAll", 0)
+        gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
+        gmsh.write(str(path))
+    except Exception as exc:  # gmsh raises bare Exceptions with its last error
+        raise MeshError(f"gmsh could not mesh the case: {exc}") from None
+    finally:
+        gmsh.finalize()
+
+
+def read_msh(path: str | Path) -> Mesh:
+    """Read a mesh written by `_build` (physical groups by name)."""
+    gmsh = _gmsh_session()
+    try:
+        gmsh.open(str(path))
+        tags, xyz, _ = gmsh.model.mesh.getNodes()
+        order = np.argsort(tags)
+        tags = tags[order]
+        points = xyz.reshape(-1, 3)[order, :2].copy()
+
+        def index(node_tags):
+            return np.searchsorted(tags, node_tags)
+
+        groups = {gmsh.model.getPhysicalName(d, t): (d, t) for d, t in gmsh.model.getPhysicalGroups()}
+        tris, region = [], []
+        n_plies = sum(1 for k in groups if k.startswith("ply"))
+        for r, name in enumerate(["water"] + [f"ply{i}" for i in range(1, n_plies + 1)]):
+            d, g = groups[name]
+            for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):
+                etypes, _, enodes = gmsh.model.mesh.getElements(2, ent)
+                for et, en in zip(etypes, enodes):
+                    if et != 2:
+                        raise MeshError(f"{path}: unexpected element type {et}")
+                    tri = index(en).reshape(-1, 3)
+                    tris.append(tri)
+                    region.append(np.full(len(tri), r))
+        edges = {}
+        for name in ["clamp", "wetted", *SIDES]:
+            d, g = groups[name]
+            segs = []
+            for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):
+                etypes, _, enodes = gmsh.model.mesh.getElements(1, ent)
+                for et, en in zip(etypes, enodes):
+                    segs.append(index(en).reshape(-1, 2))
+            edges[name] = np.concatenate(segs) if segs else np.zeros((0, 2), int)
+    except MeshError:
+        raise
+    except Exception as exc:
+        raise MeshError(f"cannot read mesh {path}: {exc}") from None
+    finally:
+        gmsh.finalize()
+
+    triangles = np.concatenate(tris).astype(np.int64)
+    region = np.concatenate(region).astype(np.int64)
+    # Keep only the nodes that triangles use, numbered compactly.
+    used = np.unique(triangles)
+    remap = -np.ones(len(points), np.int64)
+    remap[used] = np.arange(len(used))
+    points = points[used]
+    triangles = remap[triangles]
+    edges = {k: remap[v] for k, v in edges.items()}
+    # Counter-clockwise orientation.
+    p = points[triangles]
+    area2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1])
+    flip = area2 < 0
+    triangles[flip] = triangles[flip][:, [0, 2, 1]]
+    return Mesh(points, triangles, region, edges)

@@ -1,0 +1,213 @@
+"""One case's coupled matrices, dof maps and boundary conditions (SPEC.md section 4).
+
+    M u'' + K u + C p = f_s(t)
+    Q p'' + H p - C^T u'' = f_p(t)
+
+K = sum_i int_{ply i} eps(v)^T D_i eps(u), M = sum_i int rho_i v.u (P2 vector, plies);
+H = int grad psi . grad psi / rho0, Q = int psi psi / (rho0 c0^2) (P1, water);
+C = int_Gamma (N . n) psi over the wetted outline, n the fin's outward normal.
+Boundary conditions: u = 0 on the clamp; p = 0 on `free` pool sides; `absorbing` sides add
+the damping B = int psi psi / (rho0 c0) on the water. All matrices are returned reduced to
+the free dofs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from .config import Case
+from .fem import assembly as asm
+from .fem.elements import p2_nodes
+from .geometry import Mesh
+from .materials import plane_matrix
+
+
+@dataclass
+class System:
+    case: Case
+    mesh: Mesh
+    u_nodes: np.ndarray        # (nn, 2) fin P2 nodes
+    tri6: np.ndarray           # (ne, 6) fin elements
+    ply_of: np.ndarray         # (ne,) ply index (1-based)
+    u_free: np.ndarray         # free dofs in the full interleaved numbering
+    K: sp.csr_matrix
+    M: sp.csr_matrix
+    fs_basis: np.ndarray       # (4, nu) fin loads of the fields ex, ey, rot, rad
+    tip: int                   # fin node index of the tip (ply 1, mid-thickness, free end)
+    p_vertices: np.ndarray = field(default=None)   # mesh vertex index of each pressure node
+    p_free: np.ndarray = field(default=None)
+    H: sp.csr_matrix = field(default=None)
+    Q: sp.csr_matrix = field(default=None)
+    B: sp.csr_matrix = field(default=None)          # absorbing sides' damping (or None)
+    C: sp.csr_matrix = field(default=None)
+    fp_basis: np.ndarray = field(default=None)      # (4, np) water loads of the same fields
+    force_rows: np.ndarray = field(default=None)    # (3, np): thrust-frame R_x, R_y, M_z rows
+
+    @property
+    def n_u(self) -> int:
+        return len(self.u_free)
+
+    @property
+    def n_p(self) -> int:
+        return 0 if self.p_free is None else len(self.p_free)
+
+    @property
+    def has_water(self) -> bool:
+        return self.H is not None
+
+    def expand_u(self, u: np.ndarray) -> np.ndarray:
+        """Reduced displacement(s) (nu,) or (nu, k) -> nodal (nn, 2) or (k, nn, 2)."""
+        u = np.asarray(u)
+        full = np.zeros((2 * len(self.u_nodes),) + u.shape[1:], dtype=u.dtype)
+        full[self.u_free] = u
+        if u.ndim == 1:
+            return full.reshape(-1, 2)
+        return np.moveaxis(full, 1, 0).reshape(u.shape[1], -1, 2)
+
+    def expand_p(self, p: np.ndarray) -> np.ndarray:
+        """Reduced pressure(s) (np,) or (np, k) -> per pressure node (npn,) or (k, npn)."""
+        p = np.asarray(p)
+        full = np.zeros((len(self.p_vertices),) + p.shape[1:], dtype=p.dtype)
+        full[self.p_free] = p
+        return full if p.ndim == 1 else full.T
+
+    def tip_dofs(self) -> tuple[int, int]:
+        """Reduced indices of the tip's (x, y) displacement."""
+        pos = np.searchsorted(self.u_free, [2 * self.tip, 2 * self.tip + 1])
+        return int(pos[0]), int(pos[1])
+
+
+def field_values(xy: np.ndarray, pivot) -> np.ndarray:
+    """The four linear fields of the frame load at points xy (n, 2): (4, n, 2).
+
+    F = a ex + b ey + theta'' rot + theta'^2 rad, with X = x - xO, Y = y - yO:
+    ex = (1, 0), ey = (0, 1), rot = (Y, -X), rad = (X, Y)   (paper eq. 5).
+    """
+    X = xy[:, 0] - pivot[0]
+    Y = xy[:, 1] - pivot[1]
+    one, zero = np.ones_like(X), np.zeros_like(X)
+    return np.stack([np.stack([one, zero], 1), np.stack([zero, one], 1),
+                     np.stack([Y, -X], 1), np.stack([X, Y], 1)])
+
+
+def ply_matrices(case: Case) -> tuple[np.ndarray, np.ndarray]:
+    """D (N, 3, 3) and density (N,) of each ply."""
+    Ds, rhos = [], []
+    for p in case.fin.layers:
+        m = case.materials[p.material]
+        Ds.append(plane_matrix(m, p.angle, case.section))
+        rhos.append(m.density)
+    return np.array(Ds), np.array(rhos)
+
+
+def assemble(case: Case, mesh: Mesh, water: bool = True, stiffness_factor: float = 1.0,
+             clamp: bool = True) -> System:
+    """Assemble the fin (and, with `water`, the water and the coupling) of a case."""
+    fin_mask = mesh.region > 0
+    ftri = mesh.triangles[fin_mask]
+    ply_of = mesh.region[fin_mask]
+    u_nodes, tri6, verts, vedges = p2_nodes(mesh.points, ftri)
+
+    Ds, rhos = ply_matrices(case)
+    K = asm.elasticity_stiffness(u_nodes, tri6, stiffness_factor * Ds[ply_of - 1])
+    Mfull = asm.vector_mass(u_nodes, tri6, rhos[ply_of - 1])
+
+    x_root = case.fin.root[0]
+    tol = 1e-6 * case.fin.length
+    fixed_nodes = np.flatnonzero(np.abs(u_nodes[:, 0] - x_root) < tol) if clamp else np.zeros(0, int)
+    fixed = np.zeros(2 * len(u_nodes), bool)
+    fixed[2 * fixed_nodes] = fixed[2 * fixed_nodes + 1] = True
+    u_free = np.flatnonzero(~fixed)
+
+    fields = field_values(u_nodes, case.fin.pivot).reshape(4, -1)   # interleaved per node
+    fs_basis = (Mfull @ fields.T).T[:, u_free]
+
+    x_tip = case.fin.root[0] + case.fin.length
+    y_tip = case.fin.root[1] + case.fin.layers[0].thickness / 2
+    tip = int(np.argmin(np.hypot(u_nodes[:, 0] - x_tip, u_nodes[:, 1] - y_tip)))
+
+    sys_ = System(case, mesh, u_nodes, tri6, ply_of, u_free,
+                  K[u_free][:, u_free].tocsr(), Mfull[u_free][:, u_free].tocsr(), fs_basis, tip)
+    if water:
+        _assemble_water(sys_, verts, vedges)
+    return sys_
+
+
+def _edge_lookup(tri: np.ndarray, n: int):
+    """Sorted edge keys of triangles (3 ne,) and, for each, the opposite vertex."""
+    e = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    opp = np.concatenate([tri[:, 2], tri[:, 0], tri[:, 1]])
+    keys = np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1])
+    order = np.argsort(keys)
+    return keys[order], opp[order]
+
+
+def _assemble_water(s: System, verts: np.ndarray, vedges: np.ndarray) -> None:
+    case, mesh = s.case, s.mesh
+    rho0, c0 = case.water_density, case.sound_speed
+    wtri_g = mesh.triangles[mesh.region == 0]
+    p_vertices, wtri = np.unique(wtri_g.ravel(), return_inverse=True)
+    wtri = wtri.reshape(-1, 3)
+    p_points = mesh.points[p_vertices]
+    npn = len(p_vertices)
+    to_p = -np.ones(len(mesh.points), np.int64)
+    to_p[p_vertices] = np.arange(npn)
+
+    H = asm.p1_laplace(p_points, wtri, 1.0 / rho0)
+    Q = asm.p1_mass(p_points, wtri, 1.0 / (rho0 * c0 ** 2))
+
+    # Dirichlet (free sides) and absorbing sides.
+    sides = case.pool.boundaries
+    dirichlet = np.zeros(npn, bool)
+    absorbing = []
+    for side, kind in sides.items():
+        segs = to_p[mesh.edges[side]]
+        if kind == "free":
+            dirichlet[segs.ravel()] = True
+        elif kind == "absorbing":
+            absorbing.append(segs)
+    p_free = np.flatnonzero(~dirichlet)
+    B = None
+    if absorbing:
+        B = asm.p1_edge_mass(p_points, np.concatenate(absorbing), 1.0 / (rho0 * c0))
+        B = B[p_free][:, p_free].tocsr()
+
+    # Interface: wetted edges as fin nodes (a, b, mid) and pressure nodes (a, b).
+    n = len(mesh.points)
+    wet = mesh.edges["wetted"]
+    keys = np.minimum(wet[:, 0], wet[:, 1]) * n + np.maximum(wet[:, 0], wet[:, 1])
+    fkeys, fopp = _edge_lookup(mesh.triangles[mesh.region > 0], n)
+    pos = np.searchsorted(fkeys, keys)
+    if np.any(pos >= len(fkeys)) or np.any(fkeys[np.minimum(pos, len(fkeys) - 1)] != keys):
+        raise RuntimeError("a wetted edge is not an edge of a fin element")
+    opp = fopp[pos]
+    a, b = mesh.points[wet[:, 0]], mesh.points[wet[:, 1]]
+    t = b - a
+    nrm = np.stack([t[:, 1], -t[:, 0]], 1) / np.linalg.norm(t, axis=1)[:, None]
+    inward = np.einsum("kd,kd->k", nrm, mesh.points[opp] - a) > 0
+    nrm[inward] *= -1.0
+    # Fin-local node ids of the vertices and of the edge midpoints.
+    to_u = -np.ones(n, np.int64)
+    to_u[verts] = np.arange(len(verts))
+    ua, ub = to_u[wet[:, 0]], to_u[wet[:, 1]]
+    lo, hi = np.minimum(ua, ub), np.maximum(ua, ub)
+    ekeys = vedges[:, 0] * len(verts) + vedges[:, 1]
+    mid = len(verts) + np.searchsorted(ekeys, lo * len(verts) + hi)
+    edges_u = np.stack([ua, ub, mid], 1)
+    edges_p = to_p[wet]
+    C = asm.interface_coupling(s.u_nodes, p_points, edges_u, edges_p, nrm)
+
+    fields = lambda xy, k: field_values(xy, case.fin.pivot)[k]  # noqa: E731
+    fp_basis = np.stack([asm.p1_grad_dot_field(p_points, wtri, lambda xy, k=k: fields(xy, k))
+                         for k in range(4)])
+
+    s.p_vertices, s.p_free = p_vertices, p_free
+    s.H = H[p_free][:, p_free].tocsr()
+    s.Q = Q[p_free][:, p_free].tocsr()
+    s.B = B
+    s.C = C[s.u_free][:, p_free].tocsr()
+    s.fp_basis = fp_basis[:, p_free]
+    s.force_rows = asm.edge_pressure_loads(p_points, edges_p, nrm, case.fin.pivot)[:, p_free]
