@@ -1,0 +1,256 @@
+"""Eigen-solves: the fin in vacuum, in compressible water, and with incompressible added mass.
+
+- vacuum:  K u = omega^2 M u                                   (symmetric, shift-invert Lanczos)
+- water:   [K C; 0 H] X = omega^2 [M 0; -C^T Q] X              (unsymmetric, shift-invert Arnoldi)
+- water-incompressible: K u = omega^2 (M + C H^-1 C^T) u      (c0 -> infinity, added mass)
+
+The water blocks differ from the fin's by some 13 decades, so the pressure unknowns and the
+water rows are scaled before factorising (p = s q, water rows times r, see `coupled_scaling`);
+every eigenpair's relative residual is computed and checked.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
+
+from .system import System
+
+RESIDUAL_LIMIT = 1e-8
+TWO_PI = 2 * np.pi
+
+
+class SolverError(RuntimeError):
+    """An eigen-solve or a time integration that did not give a trustworthy answer."""
+
+
+@dataclass
+class ModalResult:
+    medium: str
+    omega2: np.ndarray               # (k,) rad^2/s^2, ascending
+    u: np.ndarray                    # (nu, k) reduced displacement shapes
+    p: np.ndarray | None             # (np, k) reduced pressure shapes [Pa], water only
+    fin_energy_fraction: np.ndarray  # (k,)
+    residual: np.ndarray             # (k,) relative residuals
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def frequency(self) -> np.ndarray:
+        return np.sqrt(np.maximum(self.omega2, 0.0)) / TWO_PI
+
+
+def _start_vector(n: int) -> np.ndarray:
+    """A fixed start vector, so that two runs give the same digits."""
+    return np.random.default_rng(12345).standard_normal(n)
+
+
+def factorize(A: sp.spmatrix):
+    """Sparse LU of A (SuperLU, COLAMD ordering)."""
+    return sla.splu(A.tocsc(), permc_spec="COLAMD")
+
+
+def _fix_sign(u: np.ndarray) -> np.ndarray:
+    """Make the largest component of each column positive (a deterministic sign)."""
+    idx = np.argmax(np.abs(u), axis=0)
+    sgn = np.sign(u[idx, np.arange(u.shape[1])])
+    sgn[sgn == 0] = 1.0
+    return u * sgn
+
+
+def _check_modes(sys_: System, k: int) -> None:
+    if k > sys_.n_u - 2:
+        raise SolverError(f"{k} modes asked for, but the model has only {sys_.n_u} fin dofs")
+
+
+def solve_vacuum(sys_: System, k: int) -> ModalResult:
+    """Lowest k modes of K u = omega^2 M u, mass-normalised (u^T M u = 1)."""
+    _check_modes(sys_, k)
+    t0 = time.perf_counter()
+    lu = factorize(sys_.K)
+    t1 = time.perf_counter()
+    op = sla.LinearOperator(sys_.K.shape, matvec=lu.solve, dtype=float)
+    try:
+        mu, u = sla.eigsh(sys_.M, k=k, M=sys_.K, Minv=op, which="LA", v0=_start_vector(sys_.n_u),
+                          tol=1e-12)
+    except sla.ArpackNoConvergence as exc:
+        raise SolverError(f"vacuum eigen-solve did not converge ({len(exc.eigenvalues)} of {k} modes)") from None
+    omega2 = 1.0 / mu
+    order = np.argsort(omega2)
+    omega2, u = omega2[order], u[:, order]
+    u = u / np.sqrt(np.einsum("ik,ik->k", u, sys_.M @ u))
+    u = _fix_sign(u)
+    res = backward_error(sys_.K, sys_.M, u, omega2)
+    t2 = time.perf_counter()
+    _check_residuals("vacuum", res)
+    return ModalResult("vacuum", omega2, u, None, np.ones(k), res,
+                       {"factorize": t1 - t0, "eigensolve": t2 - t1})
+
+
+def backward_error(A, B, X: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """Normwise backward error of eigenpairs: ||A x - lam B x|| / ((||A|| + |lam| ||B||) ||x||).
+
+    1-norms of the matrices; for B a callable, B(X) gives the products and bnorm its norm.
+    """
+    AX = A @ X
+    BX = B(X) if callable(B) else B @ X
+    bnorm = _norm1(B) if not callable(B) else B.norm
+    return np.linalg.norm(AX - BX * lam, axis=0) / (
+        (_norm1(A) + np.abs(lam) * bnorm) * np.linalg.norm(X, axis=0))
+
+
+def _norm1(A) -> float:
+    return float(abs(A).sum(axis=0).max())
+
+
+def _check_residuals(medium: str, res: np.ndarray) -> None:
+    bad = np.flatnonzero(~(res < RESIDUAL_LIMIT))
+    if len(bad):
+        raise SolverError(f"{medium} eigen-solve: mode {bad[0] + 1} has relative residual "
+                          f"{res[bad[0]]:.1e} (limit {RESIDUAL_LIMIT:.0e}); try a finer mesh or fewer modes")
+
+
+@dataclass
+class CoupledScaling:
+    """p = s q and the water rows multiplied by r, so that the blocks are of one size.
+
+    s |Q| = |M|: the pressure unknowns weigh like the displacements in the mass pencil, so the
+    Arnoldi vectors resolve both; r s |H| = |K|: the water rows of the shifted matrix are as
+    large as the fin's. (Scaled as they stand, s = r = 1, or balanced on the stiffness side
+    only, the water rows of the eigenvectors carry relative errors of 1e-3 to 1e-1.)
+    """
+
+    s: float
+    r: float
+
+    @classmethod
+    def of(cls, sys_: System) -> "CoupledScaling":
+        s = abs(sys_.M).max() / abs(sys_.Q).max()
+        r = abs(sys_.K).max() / (s * abs(sys_.H).max())
+        return cls(s, r)
+
+
+def coupled_blocks(sys_: System, sc: CoupledScaling):
+    """Scaled A = [K, sC; 0, rsH] and B = [M, 0; -rC^T, rsQ] of the coupled pencil."""
+    A = sp.bmat([[sys_.K, sc.s * sys_.C], [None, (sc.r * sc.s) * sys_.H]], format="csc")
+    B = sp.bmat([[sys_.M, None], [-sc.r * sys_.C.T, (sc.r * sc.s) * sys_.Q]], format="csc")
+    return A, B
+
+
+def solve_water(sys_: System, k: int, shift_hz: float = -0.5) -> ModalResult:
+    """Lowest k modes of the coupled fin/water pencil by shift-invert Arnoldi.
+
+    OP = (A - sigma B)^-1 B with sigma = -(2 pi shift_hz)^2 (below every mode, so the
+    pencil stays regular even with all pool sides rigid); nu = 1 / (omega^2 - sigma).
+    """
+    if not sys_.has_water:
+        raise SolverError("the system was assembled without water")
+    if sys_.B is not None:
+        raise SolverError("modal analysis with an absorbing pool side is not available "
+                          "(it is a quadratic eigenproblem); use free or rigid sides")
+    _check_modes(sys_, k)
+    t0 = time.perf_counter()
+    sc = CoupledScaling.of(sys_)
+    A, B = coupled_blocks(sys_, sc)
+    sigma = -np.sign(shift_hz) * (TWO_PI * shift_hz) ** 2
+    lu = factorize(A - sigma * B)
+    t1 = time.perf_counter()
+    n = A.shape[0]
+    op = sla.LinearOperator((n, n), matvec=lambda x: lu.solve(B @ x), dtype=float)
+    try:
+        nu, X = sla.eigs(op, k=k, which="LM", v0=_start_vector(n), tol=1e-12,
+                         ncv=min(n - 1, max(2 * k + 1, 20)))
+    except sla.ArpackNoConvergence as exc:
+        raise SolverError(f"water eigen-solve did not converge ({len(exc.eigenvalues)} of {k} modes)") from None
+    lam = sigma + 1.0 / nu
+    if np.any(np.abs(lam.imag) > 1e-6 * np.abs(lam.real)) or np.any(lam.real <= 0):
+        bad = lam[np.argmax(np.abs(lam.imag) / np.abs(lam))]
+        raise SolverError(f"water eigen-solve gave a complex or negative eigenvalue "
+                          f"omega^2 = {bad:.6g}: the coupled model is not right")
+    # Real eigenvectors: rotate each column so that its largest entry is real.
+    idx = np.argmax(np.abs(X), axis=0)
+    X = X * np.exp(-1j * np.angle(X[idx, np.arange(k)]))
+    X = X.real
+    omega2 = lam.real
+    order = np.argsort(omega2)
+    omega2, X = omega2[order], X[:, order]
+    res = backward_error(A, B, X, omega2)
+    nu_ = sys_.n_u
+    u, p = X[:nu_], sc.s * X[nu_:]
+    # Normalise: u^T M u + p^T H p / omega^4 = 1 (mass normalisation when p = 0).
+    norm = np.einsum("ik,ik->k", u, sys_.M @ u) + np.einsum("ik,ik->k", p, sys_.H @ p) / omega2 ** 2
+    u, p = u / np.sqrt(norm), p / np.sqrt(norm)
+    sgn = np.where(np.abs(u).max(axis=0) > 0, np.sign(u[np.argmax(np.abs(u), axis=0), np.arange(k)]), 1.0)
+    u, p = u * sgn, p * sgn
+    t2 = time.perf_counter()
+    _check_residuals("water", res)
+    return ModalResult("water", omega2, u, p, fin_energy_fraction(sys_, u, p), res,
+                       {"factorize": t1 - t0, "eigensolve": t2 - t1})
+
+
+def energies(sys_: System, u: np.ndarray, p: np.ndarray) -> dict:
+    """Per mode: the fin's strain energy u^T K u, the water's compression energy p^T Q p,
+    and the kinetic terms u^T M u and p^T H p (all without the factor 1/2)."""
+    return {
+        "fin_strain": np.einsum("ik,ik->k", u, sys_.K @ u),
+        "water_compression": np.einsum("ik,ik->k", p, sys_.Q @ p),
+        "fin_kinetic": np.einsum("ik,ik->k", u, sys_.M @ u),
+        "water_kinetic": np.einsum("ik,ik->k", p, sys_.H @ p),
+    }
+
+
+def fin_energy_fraction(sys_: System, u: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """u^T K u / (u^T K u + p^T Q p): above 0.5 a fin mode, below a pool mode."""
+    e = energies(sys_, u, p)
+    return e["fin_strain"] / (e["fin_strain"] + e["water_compression"])
+
+
+def solve_incompressible(sys_: System, k: int) -> ModalResult:
+    """Lowest k modes of K u = omega^2 (M + C H^-1 C^T) u (added mass, c0 -> infinity).
+
+    Solved as (M + C H^-1 C^T) u = mu K u for the largest mu = 1/omega^2, with H and K
+    factorised once; the added-mass matrix is applied, never formed. The pressure of a mode is
+    p = omega^2 H^-1 C^T u.
+    """
+    if not sys_.has_water:
+        raise SolverError("the system was assembled without water")
+    if not any(v == "free" for v in sys_.case.pool.boundaries.values()):
+        raise SolverError("water-incompressible needs a free pool side (p = 0) to fix the pressure level")
+    _check_modes(sys_, k)
+    t0 = time.perf_counter()
+    luK = factorize(sys_.K)
+    luH = factorize(sys_.H)
+    t1 = time.perf_counter()
+    C, CT, M = sys_.C, sys_.C.T.tocsr(), sys_.M
+    n = sys_.n_u
+    madd = sla.LinearOperator((n, n), matvec=lambda x: M @ x + C @ luH.solve(CT @ x), dtype=float)
+    kinv = sla.LinearOperator((n, n), matvec=luK.solve, dtype=float)
+    try:
+        mu, u = sla.eigsh(madd, k=k, M=sys_.K, Minv=kinv, which="LA", v0=_start_vector(n), tol=1e-12)
+    except sla.ArpackNoConvergence as exc:
+        raise SolverError(f"added-mass eigen-solve did not converge ({len(exc.eigenvalues)} of {k} modes)") from None
+    omega2 = 1.0 / mu
+    order = np.argsort(omega2)
+    omega2, u = omega2[order], u[:, order]
+    Mu = np.column_stack([madd @ u[:, j] for j in range(k)])
+    u = u / np.sqrt(np.einsum("ik,ik->k", u, Mu))
+    u = _fix_sign(u)
+    p = np.column_stack([omega2[j] * luH.solve(CT @ u[:, j]) for j in range(k)])
+    # ||M + C H^-1 C^T||_1 bounded by ||M||_1 + ||C||_1 ||H^-1 C^T||_1 (columns of p / omega^2).
+    apply_madd = lambda X: np.column_stack([madd @ X[:, j] for j in range(X.shape[1])])  # noqa: E731
+    apply_madd.norm = _norm1(M) + _norm1(C) * float(np.abs(p / omega2).sum(axis=0).max())
+    res = backward_error(sys_.K, apply_madd, u, omega2)
+    t2 = time.perf_counter()
+    _check_residuals("water-incompressible", res)
+    return ModalResult("water-incompressible", omega2, u, p, np.ones(k), res,
+                       {"factorize": t1 - t0, "eigensolve": t2 - t1})
+
+
+SOLVERS = {"vacuum": solve_vacuum, "water": solve_water, "water-incompressible": solve_incompressible}
+
+
+def solve(sys_: System, medium: str, k: int) -> ModalResult:
+    return SOLVERS[medium](sys_, k)
