@@ -1,0 +1,280 @@
+"""Heave and pitch in the ankle's moving frame (paper section 4, SPEC.md section 5).
+
+The frame turns by theta(t) = theta0 sin(2 pi f t) and heaves by h(t) = h0 sin(2 pi f t - psi).
+In it every particle feels (x, y from the pivot O, paper eq. 5)
+
+    F = -[h'' sin(theta) - y theta'' - x theta'^2,  h'' cos(theta) + x theta'' - y theta'^2]
+      = a ex + b ey + theta'' rot + theta'^2 rad,   a = -h'' sin(theta), b = -h'' cos(theta),
+
+so each step's load is four axpy's of precomputed vectors (`System.fs_basis`, `fp_basis`).
+The coupled system M_g X'' + C_g X' + K_g X = F(t), with
+
+    M_g = [M 0; -C^T Q],  C_g = [alpha M + beta K, 0; 0, B],  K_g = [K C; 0 H],
+
+is integrated by generalized-alpha (Chung & Hulbert 1993); Newmark's average acceleration
+(beta = 1/4, gamma = 1/2) is its case alpha_m = alpha_f = 0. Constant step, one LU for the run.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .config import Kinematics
+from .modal import CoupledScaling, SolverError, factorize
+from .system import System
+
+
+# ----------------------------------------------------------------------------- kinematics
+
+@dataclass(frozen=True)
+class Motion:
+    """theta(t) [rad] and h(t) [m] with their exact derivatives up to the third."""
+
+    theta0: float
+    h0: float
+    psi: float
+    omega: float
+
+    @classmethod
+    def of(cls, k: Kinematics) -> "Motion":
+        return cls(np.radians(k.pitch_amplitude), k.heave_amplitude, np.radians(k.phase),
+                   2 * np.pi * k.frequency)
+
+    def theta(self, t, d=0):
+        """d-th time derivative of theta0 sin(omega t)."""
+        return self.theta0 * self.omega ** d * np.sin(self.omega * t + d * np.pi / 2)
+
+    def heave(self, t, d=0):
+        """d-th time derivative of h0 sin(omega t - psi)."""
+        return self.h0 * self.omega ** d * np.sin(self.omega * t - self.psi + d * np.pi / 2)
+
+    def load_coefficients(self, t) -> np.ndarray:
+        """(a, b, theta'', theta'^2) of F at time t."""
+        th, th1, th2 = self.theta(t), self.theta(t, 1), self.theta(t, 2)
+        h2 = self.heave(t, 2)
+        return np.array([-h2 * np.sin(th), -h2 * np.cos(th), th2, th1 ** 2])
+
+    def load_coefficient_rates(self, t) -> np.ndarray:
+        """Time derivatives of `load_coefficients`."""
+        th, th1, th2, th3 = (self.theta(t, d) for d in range(4))
+        h2, h3 = self.heave(t, 2), self.heave(t, 3)
+        return np.array([-h3 * np.sin(th) - h2 * np.cos(th) * th1,
+                         -h3 * np.cos(th) + h2 * np.sin(th) * th1,
+                         th3, 2 * th1 * th2])
+
+
+# ----------------------------------------------------------------------------- integrator
+
+@dataclass(frozen=True)
+class AlphaParameters:
+    alpha_m: float
+    alpha_f: float
+    beta: float
+    gamma: float
+
+    @classmethod
+    def newmark(cls) -> "AlphaParameters":
+        return cls(0.0, 0.0, 0.25, 0.5)
+
+    @classmethod
+    def generalized_alpha(cls, rho_inf: float) -> "AlphaParameters":
+        """Chung–Hulbert: second order, spectral radius rho_inf at infinite frequency."""
+        am = (2 * rho_inf - 1) / (rho_inf + 1)
+        af = rho_inf / (rho_inf + 1)
+        return cls(am, af, 0.25 * (1 - am + af) ** 2, 0.5 - am + af)
+
+
+class Integrator:
+    """Constant-step generalized-alpha for M a + C v + K x = f, one LU of the step matrix.
+
+    Unknown x_{n+1}; a_{n+1} = c1 (x_{n+1} - x_n) - c2 v_n - c3 a_n, v_{n+1} from Newmark;
+    balance at n+1-alpha: M a_{n+1-am} + C v_{n+1-af} + K x_{n+1-af} = f(t_{n+1-af}).
+    """
+
+    def __init__(self, M, C, K, dt: float, par: AlphaParameters):
+        self.M, self.C, self.K, self.dt, self.par = M, C, K, dt, par
+        b, g = par.beta, par.gamma
+        self.c1, self.c2, self.c3 = 1 / (b * dt * dt), 1 / (b * dt), 1 / (2 * b) - 1
+        lhs = (1 - par.alpha_m) * self.c1 * M + (1 - par.alpha_f) * K
+        if C is not None:
+            lhs = lhs + (1 - par.alpha_f) * g * self.c1 * dt * C
+        t0 = time.perf_counter()
+        self.lu = factorize(lhs)
+        self.factor_time = time.perf_counter() - t0
+
+    def step(self, x, v, a, f):
+        """Advance one step with f = f(t_{n+1-alpha_f}); returns (x, v, a) at n+1."""
+        p, dt, c1, c2, c3 = self.par, self.dt, self.c1, self.c2, self.c3
+        g = p.gamma
+        mvec = (1 - p.alpha_m) * (c1 * x + c2 * v + c3 * a) - p.alpha_m * a
+        rhs = f + self.M @ mvec
+        if self.C is not None:
+            cvec = (1 - p.alpha_f) * (g * c1 * dt * x + (g * c2 * dt - 1) * v
+                                      - dt * (1 - g - g * c3) * a) - p.alpha_f * v
+            rhs += self.C @ cvec
+        if p.alpha_f:
+            rhs -= p.alpha_f * (self.K @ x)
+        x1 = self.lu.solve(rhs)
+        a1 = c1 * (x1 - x) - c2 * v - c3 * a
+        v1 = v + dt * ((1 - g) * a + g * a1)
+        return x1, v1, a1
+
+
+# ----------------------------------------------------------------------------- the coupled run
+
+@dataclass
+class CoupledOperators:
+    """Scaled M_g, C_g, K_g of the fin-water system (p = s q, water rows times r)."""
+
+    M: sp.csc_matrix
+    C: sp.csc_matrix | None
+    K: sp.csc_matrix
+    scaling: CoupledScaling
+    n_u: int
+
+    def load(self, sys_: System, coef: np.ndarray) -> np.ndarray:
+        fs = coef @ sys_.fs_basis
+        fp = coef @ sys_.fp_basis
+        return np.concatenate([fs, self.scaling.r * fp])
+
+
+def coupled_operators(sys_: System, mass_damping=0.0, stiffness_damping=0.0) -> CoupledOperators:
+    sc = CoupledScaling.of(sys_)
+    s, r = sc.s, sc.r
+    K = sp.bmat([[sys_.K, s * sys_.C], [None, (r * s) * sys_.H]], format="csc")
+    M = sp.bmat([[sys_.M, None], [-r * sys_.C.T, (r * s) * sys_.Q]], format="csc")
+    C = None
+    fin_damp = mass_damping * sys_.M + stiffness_damping * sys_.K if (mass_damping or stiffness_damping) else None
+    water_damp = (r * s) * sys_.B if sys_.B is not None else None
+    if fin_damp is not None or water_damp is not None:
+        nu, npp = sys_.n_u, sys_.n_p
+        C = sp.bmat([[fin_damp if fin_damp is not None else sp.csr_matrix((nu, nu)), None],
+                     [None, water_damp if water_damp is not None else sp.csr_matrix((npp, npp))]],
+                    format="csc")
+    return CoupledOperators(M, C, K, sc, sys_.n_u)
+
+
+def quasi_static_state(sys_: System, ops: CoupledOperators, motion: Motion, t0: float = 0.0):
+    """x0, v0 from the static coupled problem K_g x = F(t0), K_g v = dF/dt(t0).
+
+    K_g is block upper triangular: H p = f_p first, then K u = f_s - C p.
+    """
+    luK, luH = factorize(sys_.K), factorize(sys_.H)
+    sc = ops.scaling
+
+    def static(coef):
+        fs, fp = coef @ sys_.fs_basis, coef @ sys_.fp_basis
+        p = luH.solve(fp)
+        u = luK.solve(fs - sys_.C @ p)
+        return np.concatenate([u, p / sc.s])
+
+    return static(motion.load_coefficients(t0)), static(motion.load_coefficient_rates(t0))
+
+
+def initial_acceleration(ops: CoupledOperators, x, v, f):
+    """a0 from M_g a0 = f - K_g x0 - C_g v0."""
+    rhs = f - ops.K @ x
+    if ops.C is not None:
+        rhs -= ops.C @ v
+    return factorize(ops.M).solve(rhs)
+
+
+def cycle_summary(time_: np.ndarray, series: dict, frequency: float) -> dict:
+    """Per complete cycle of the motion: mean, peak (largest magnitude) and RMS of each series."""
+    out = {}
+    if frequency <= 0:
+        return out
+    period = 1.0 / frequency
+    n_cycles = int(np.floor(time_[-1] / period + 1e-9))
+    out["cycles"] = n_cycles
+    for name, y in series.items():
+        mean, peak, rms = [], [], []
+        for c in range(n_cycles):
+            sel = (time_ >= c * period - 1e-12) & (time_ <= (c + 1) * period + 1e-12)
+            yy = y[sel]
+            mean.append(yy.mean())
+            peak.append(yy[np.argmax(np.abs(yy))])
+            rms.append(np.sqrt(np.mean(yy ** 2)))
+        out[f"{name}_mean"] = np.array(mean)
+        out[f"{name}_peak"] = np.array(peak)
+        out[f"{name}_rms"] = np.array(rms)
+    return out
+
+
+def run(sys_: System, duration: float | None = None, time_step: float | None = None,
+        progress=None) -> tuple[dict, dict, dict]:
+    """Integrate the case's dynamic analysis. Returns (histories, cycle summary, timings).
+
+    histories: time, pitch, heave, thrust, lift, moment (fin frame), force_x_pool,
+    force_y_pool, tip_displacement (nt, 2), snapshots snap_time, snap_u, snap_p.
+    """
+    case = sys_.case
+    d = case.dynamic
+    duration = d.duration if duration is None else duration
+    dt = d.time_step if time_step is None else time_step
+    if not sys_.has_water:
+        raise SolverError("the dynamic analysis needs the water")
+    motion = Motion.of(d.kinematics)
+    n_steps = int(round(duration / dt))
+    tm = {}
+    t0 = time.perf_counter()
+    ops = coupled_operators(sys_, d.damping_mass, d.damping_stiffness)
+    par = AlphaParameters.newmark() if d.scheme == "newmark" else AlphaParameters.generalized_alpha(d.rho_inf)
+    integ = Integrator(ops.M, ops.C, ops.K, dt, par)
+    tm["factorize"] = integ.factor_time
+    if d.start == "quasi-static":
+        x, v = quasi_static_state(sys_, ops, motion)
+    else:
+        n = ops.K.shape[0]
+        x, v = np.zeros(n), np.zeros(n)
+    a = initial_acceleration(ops, x, v, ops.load(sys_, motion.load_coefficients(0.0)))
+    tm["setup"] = time.perf_counter() - t0
+
+    nu, s = sys_.n_u, ops.scaling.s
+    rows = sys_.force_rows * s          # act on q directly
+    ix, iy = sys_.tip_dofs()
+    times = np.arange(n_steps + 1) * dt
+    forces = np.empty((n_steps + 1, 3))
+    tip = np.empty((n_steps + 1, 2))
+    snaps_t, snaps_u, snaps_p = [], [], []
+
+    def record(i, x):
+        q = x[nu:]
+        forces[i] = rows @ q
+        tip[i] = x[ix], x[iy]
+        if i % d.save_every == 0:
+            snaps_t.append(times[i])
+            snaps_u.append(sys_.expand_u(x[:nu]))
+            snaps_p.append(sys_.expand_p(s * q))
+
+    record(0, x)
+    t1 = time.perf_counter()
+    for i in range(1, n_steps + 1):
+        tf = times[i] - par.alpha_f * dt
+        x, v, a = integ.step(x, v, a, ops.load(sys_, motion.load_coefficients(tf)))
+        record(i, x)
+        if not np.all(np.isfinite(forces[i])):
+            raise SolverError(f"the time integration blew up at t = {times[i]:.4g} s "
+                              "(non-finite forces); try a smaller dynamic.time_step")
+        if progress is not None:
+            progress(i, n_steps)
+    tm["stepping"] = time.perf_counter() - t1
+    tm["per_step"] = tm["stepping"] / max(n_steps, 1)
+
+    theta = motion.theta(times)
+    Rx, Ry, Mz = forces.T
+    out = {
+        "time": times, "pitch": theta, "heave": motion.heave(times),
+        "thrust": -Rx, "lift": Ry, "moment": Mz,
+        "force_x_pool": np.cos(theta) * Rx - np.sin(theta) * Ry,
+        "force_y_pool": np.sin(theta) * Rx + np.cos(theta) * Ry,
+        "tip_displacement": tip,
+        "snap_time": np.array(snaps_t), "snap_u": np.array(snaps_u), "snap_p": np.array(snaps_p),
+    }
+    summary = cycle_summary(times, {"thrust": out["thrust"], "lift": out["lift"],
+                                    "moment": out["moment"]}, d.kinematics.frequency)
+    return out, summary, tm
