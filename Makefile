@@ -1,0 +1,41 @@
+# fincli: set-up, tests, the seed study and benchmarks. Every target makes its own .venv.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+CASES  := A-2L A-3L A-4L A-5L B-2L B-3L B-4L B-5L
+SRC    := $(wildcard fincli/*.py fincli/fem/*.py)
+STAMP  := $(VENV)/.installed
+
+.PHONY: setup test study results bench clean
+.DELETE_ON_ERROR:
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $@
+
+setup: $(STAMP)
+
+## The test suite (unit, physics and the shipped configs' smoke runs).
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+## The seed study: every case's modal and dynamic analysis, then the report.
+study: report/README.md
+
+results: $(CASES:%=results/%.h5)
+
+# A case is rerun when its config, the base config or the code changed.
+results/%.h5: configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
+	$(BIN)/fin modal $< -o $@
+	$(BIN)/fin dynamic $< -o $@
+
+report/README.md: $(CASES:%=results/%.h5) | $(STAMP)
+	$(BIN)/fin report $^ -o report
+
+bench: $(STAMP)
+	$(BIN)/python bench/bench.py
+
+clean:
+	rm -rf results report meshes/*.msh meshes/*.key

@@ -1,0 +1,8 @@
+# Seed study, family B (first ply spanwise): 3 plies, 90/0/90 deg.
+extends: base.yaml
+name: B-3L
+fin:
+  layers:
+    - {length: 0.8, angle: 90}
+    - {length: 0.6, angle: 0}
+    - {length: 0.5, angle: 90}

@@ -1,0 +1,267 @@
+"""The `fin` command: parse the command line, call the library, print. Nothing else lives here.
+
+User errors (a bad config, a missing or incomplete result) print one line `error: ...` and
+exit 2; runtime failures (gmsh, a solver) exit 1 with one line; Ctrl-C exits 130 and SIGTERM
+143, leaving any earlier result file untouched.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from . import __version__
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Modal and dynamic finite-element analysis of composite monofins in water.")
+
+MESH_DIR = typer.Option("meshes", "--mesh-dir", help="Where meshes are stored and reused.")
+OUTPUT = typer.Option(None, "-o", "--output", help="Result file (default: the config's `output`).")
+FIN_SIZE = typer.Option(None, "--fin-size", help="Override mesh.fin_size [m].")
+FAR_SIZE = typer.Option(None, "--far-size", help="Override mesh.far_size [m].")
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that cleanup runs."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def _err(msg: str) -> None:
+    typer.echo(f"error: {msg}", err=True)
+
+
+@contextlib.contextmanager
+def guard():
+    """Turn the library's exceptions into one line and an exit code."""
+    from .config import ConfigError
+    from .geometry import MeshError
+    from .modal import SolverError
+    from .results import ResultError
+
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        yield
+    except ConfigError as e:
+        _err(str(e))
+        raise typer.Exit(2)
+    except ResultError as e:
+        _err(str(e))
+        raise typer.Exit(2)
+    except MeshError as e:
+        _err(f"{e} (hint: check the fin and pool sizes, or try another mesh.fin_size)")
+        raise typer.Exit(1)
+    except SolverError as e:
+        _err(str(e))
+        raise typer.Exit(1)
+    except MemoryError:
+        _err("out of memory (hint: a coarser mesh: raise mesh.fin_size or mesh.far_size)")
+        raise typer.Exit(1)
+    except KeyboardInterrupt:
+        _err("interrupted; earlier results were left as they were")
+        raise typer.Exit(130)
+    except Terminated:
+        _err("terminated; earlier results were left as they were")
+        raise typer.Exit(143)
+
+
+def _load(config: Path, overrides: dict | None = None):
+    from .config import load_case
+
+    return load_case(config, overrides)
+
+
+def _mesh_overrides(fin_size, far_size) -> dict:
+    m = {}
+    if fin_size is not None:
+        m["fin_size"] = fin_size
+    if far_size is not None:
+        m["far_size"] = far_size
+    return {"mesh": m} if m else {}
+
+
+def _status(msg: str) -> None:
+    typer.echo(f"  {msg} ...", err=True)
+
+
+def _version(value: bool):
+    if value:
+        typer.echo(f"fincli {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                      help="Print the version and exit.")):
+    """fin: natural frequencies in vacuum and water, and the thrust, lift and moment of a
+    heaving and pitching composite monofin."""
+
+
+@app.command()
+def validate(config: Path = typer.Argument(..., help="YAML case file.")):
+    """Check a config and print the resolved case (every default filled in)."""
+    with guard():
+        case = _load(config)
+        typer.echo(case.resolved_yaml(), nl=False)
+        typer.echo(f"# {config}: valid ({len(case.fin.layers)} plies, output {case.output_path})", err=True)
+
+
+@app.command()
+def mesh(config: Path = typer.Argument(..., help="YAML case file."), mesh_dir: str = MESH_DIR,
+         fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE):
+    """Build (or reuse) the case's mesh and report its size."""
+    with guard():
+        from .runs import run_mesh
+
+        case = _load(config, _mesh_overrides(fin_size, far_size))
+        info = run_mesh(case, mesh_dir)
+        typer.echo(f"mesh {info['path']} ({'reused' if info['reused'] else 'built'} in {info['time']:.2f} s)")
+        typer.echo(f"  nodes      {info['nodes']}")
+        typer.echo(f"  triangles  {info['triangles']}")
+        for g, n in info["groups"].items():
+            typer.echo(f"    {g:<8} {n}")
+        typer.echo("  boundary edges  " + ", ".join(f"{k} {v}" for k, v in info["edges"].items()))
+        typer.echo(f"  smallest edge {info['smallest_edge'] * 1e3:.3f} mm, largest {info['largest_edge'] * 1e3:.1f} mm")
+
+
+def format_modal_table(results: dict) -> str:
+    """The frequency table: one column block per medium, fin or pool per water mode."""
+    media = list(results)
+    k = max(len(r.omega2) for r in results.values())
+    head = f"{'mode':>4}"
+    for m in media:
+        head += f"  {m + ' [Hz]':>24}" + (f"  {'fin share':>9}  {'kind':<4}" if m == "water" else "")
+    lines = [head]
+    for i in range(k):
+        row = f"{i + 1:>4}"
+        for m in media:
+            r = results[m]
+            row += f"  {r.frequency[i]:>24.4f}"
+            if m == "water":
+                share = r.fin_energy_fraction[i]
+                row += f"  {share:>9.4f}  {'fin' if share > 0.5 else 'pool':<4}"
+        lines.append(row)
+    if "vacuum" in results and "water" in results:
+        fin_modes = [i for i, s in enumerate(results["water"].fin_energy_fraction) if s > 0.5]
+        if fin_modes:
+            f1w = results["water"].frequency[fin_modes[0]]
+            f1v = results["vacuum"].frequency[0]
+            lines.append(f"wet/dry ratio of f1: {f1w / f1v:.4f} ({f1w:.4f} Hz in water, {f1v:.4f} Hz in vacuum)")
+    return "\n".join(lines)
+
+
+@app.command("modal")
+def modal_cmd(config: Path = typer.Argument(..., help="YAML case file."),
+              medium: Optional[str] = typer.Option(
+                  None, "--medium", help="vacuum, water, water-incompressible or all (default: modal.media)."),
+              modes: Optional[int] = typer.Option(None, "--modes", help="Number of modes (default: modal.modes)."),
+              output: Optional[Path] = OUTPUT, mesh_dir: str = MESH_DIR,
+              fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE,
+              timings: bool = typer.Option(False, "--timings", help="Print phase timings.")):
+    """Natural frequencies and mode shapes in vacuum and in water."""
+    with guard():
+        from .config import MEDIA
+        from .runs import run_modal
+
+        ov = _mesh_overrides(fin_size, far_size)
+        modal_ov = {}
+        if medium is not None:
+            modal_ov["media"] = list(MEDIA) if medium == "all" else [medium]
+        if modes is not None:
+            modal_ov["modes"] = modes
+        if modal_ov:
+            ov["modal"] = modal_ov
+        case = _load(config, ov)
+        out = output or case.output_path
+        typer.echo(f"{case.name}: {len(case.fin.layers)} plies, modal analysis ({', '.join(case.media)})", err=True)
+        r = run_modal(case, case.media, case.modes, out, mesh_dir, status=_status)
+        sys_ = r["system"]
+        typer.echo(f"{case.name}: {sys_.n_u} displacement dofs, {sys_.n_p} pressure dofs")
+        typer.echo(format_modal_table(r["results"]))
+        if timings:
+            typer.echo("timings [s]: " + ", ".join(f"{k} {v:.3f}" for k, v in r["timings"].items()))
+        typer.echo(f"wrote {out}")
+
+
+@app.command("dynamic")
+def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
+                output: Optional[Path] = OUTPUT, mesh_dir: str = MESH_DIR,
+                duration: Optional[float] = typer.Option(None, "--duration", help="Simulated time [s]."),
+                time_step: Optional[float] = typer.Option(None, "--time-step", help="Time step [s]."),
+                fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE,
+                timings: bool = typer.Option(False, "--timings", help="Print phase timings.")):
+    """Heave + pitch response in the ankle's frame: thrust, lift and moment histories."""
+    with guard():
+        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                   TimeRemainingColumn)
+
+        from .runs import run_dynamic
+
+        ov = _mesh_overrides(fin_size, far_size)
+        d = {}
+        if duration is not None:
+            d["duration"] = duration
+        if time_step is not None:
+            d["time_step"] = time_step
+        if d:
+            ov["dynamic"] = d
+        case = _load(config, ov)
+        out = output or case.output_path
+        dt = case.dynamic.time_step
+        typer.echo(f"{case.name}: {len(case.fin.layers)} plies, {case.dynamic.duration:g} s at dt = {dt:g} s "
+                   f"({case.dynamic.scheme}, start {case.dynamic.start})", err=True)
+        with Progress(TextColumn("  stepping"), BarColumn(), MofNCompleteColumn(),
+                      TextColumn("t = {task.fields[t]:.2f} s"), TextColumn("{task.fields[rate]:.0f} steps/s"),
+                      TimeRemainingColumn(), transient=True, disable=not sys.stderr.isatty()) as bar:
+            task = None
+            import time as _time
+
+            t_start = [None]
+
+            def progress(i, n):
+                nonlocal task
+                if task is None:
+                    task = bar.add_task("steps", total=n, t=0.0, rate=0.0)
+                    t_start[0] = _time.perf_counter()
+                if i % 10 == 0 or i == n:
+                    el = _time.perf_counter() - t_start[0]
+                    bar.update(task, completed=i, t=i * dt, rate=i / el if el > 0 else 0.0)
+
+            r = run_dynamic(case, out, mesh_dir, progress=progress, status=_status)
+        typer.echo(format_dynamic_summary(case.name, r["histories"], r["summary"]))
+        if timings:
+            typer.echo("timings [s]: " + ", ".join(f"{k} {v:.4g}" for k, v in r["timings"].items()))
+        typer.echo(f"wrote {out}")
+
+
+def format_dynamic_summary(name: str, h: dict, summary: dict) -> str:
+    """Per-cycle mean / peak / RMS of thrust, lift and moment (or the whole run if < 1 cycle)."""
+    import numpy as np
+
+    lines = [f"{name}: {len(h['time']) - 1} steps to t = {h['time'][-1]:.3f} s; "
+             f"tip deflection peak {np.abs(h['tip_displacement'][:, 1]).max() * 1e3:.2f} mm"]
+    units = {"thrust": "N/m", "lift": "N/m", "moment": "N m/m"}
+    n = summary.get("cycles", 0)
+    if n:
+        lines.append(f"{'cycle':>5}  " + "  ".join(f"{q + ' ' + stat:>14}" for q in units for stat in ("mean", "peak")))
+        for c in range(n):
+            lines.append(f"{c + 1:>5}  " + "  ".join(f"{summary[f'{q}_{stat}'][c]:>14.4g}"
+                                                     for q in units for stat in ("mean", "peak")))
+    else:
+        lines.append("(less than one cycle: whole-run values)")
+        for q, u in units.items():
+            y = h[q]
+            lines.append(f"  {q:<7} mean {y.mean():>10.4g}  peak {y[np.argmax(np.abs(y))]:>10.4g}  "
+                         f"rms {np.sqrt(np.mean(y ** 2)):>10.4g} {u}")
+    return "\n".join(lines)
+
+
+def entry():
+    app()

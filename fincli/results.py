@@ -1,0 +1,174 @@
+"""The HDF5 result layout (SPEC.md section 7): written atomically, read back.
+
+    /                     attrs: software, version, format, created (ISO 8601), complete, name
+    /config               the resolved config, YAML text
+    /mesh/points          (n, 2) mesh vertices [m]; triangles (m, 3); region (m,) 0 water, i ply i
+    /mesh/fin_nodes       (nn, 2) P2 nodes of the fin [m]; fin_elements (ne, 6)
+    /mesh/pressure_nodes  (npn,) index into /mesh/points of each pressure node
+    /modal/<medium>/      frequency [Hz], omega2 [rad^2/s^2], fin_energy_fraction [1],
+                          residual [1], u (k, nn, 2) [m], p (k, npn) [Pa] (water media)
+    /dynamic/             time [s], pitch [rad], heave [m], thrust, lift [N/m], moment [N m/m],
+                          force_x_pool, force_y_pool [N/m], tip_displacement (nt, 2) [m],
+                          snapshots/{time, u, p}; attrs: per-cycle summary
+
+A writer works on a temporary file beside the target and renames it over the target only
+when everything is written, with `complete` set last: a crash or Ctrl-C leaves the earlier
+result untouched. Groups of an earlier complete result of the same config that this run
+does not write (the modal results when `fin dynamic` runs, and the other way round) are
+carried over.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from . import __version__
+
+FORMAT = 1
+TMP_SUFFIX = ".tmp.h5"
+
+
+class ResultError(RuntimeError):
+    """A result file that cannot be used (missing, not ours, incomplete)."""
+
+
+def _dataset(g, name, data, units, compress=False, **attrs):
+    kw = {"compression": "gzip", "compression_opts": 4, "shuffle": True} if compress and np.size(data) > 1024 else {}
+    d = g.create_dataset(name, data=data, **kw)
+    d.attrs["units"] = units
+    for k, v in attrs.items():
+        d.attrs[k] = v
+    return d
+
+
+def temp_path(path: Path) -> Path:
+    return path.with_name(f".{path.name}.{os.getpid()}{TMP_SUFFIX}")
+
+
+class ResultWriter:
+    """Context manager: `with ResultWriter(path, case) as w: w.mesh(sys); w.modal(res, sys)`."""
+
+    def __init__(self, path: str | Path, case):
+        self.path = Path(path)
+        self.case = case
+        self.tmp = temp_path(self.path)
+        self.f: h5py.File | None = None
+        self._written: set[str] = set()
+
+    def __enter__(self):
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.f = h5py.File(self.tmp, "w")
+        a = self.f.attrs
+        a["software"] = "fincli"
+        a["version"] = __version__
+        a["format"] = FORMAT
+        a["created"] = _dt.datetime.now(_dt.timezone.utc).astimezone().isoformat(timespec="seconds")
+        a["name"] = self.case.name
+        a["complete"] = False
+        self.f.create_dataset("config", data=self.case.resolved_yaml())
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        try:
+            if exc_type is None:
+                self._carry_over()
+                self.f.attrs["complete"] = True
+                self.f.flush()
+            self.f.close()
+            if exc_type is None:
+                os.replace(self.tmp, self.path)
+        finally:
+            if self.tmp.exists():
+                self.tmp.unlink()
+        return False
+
+    def _carry_over(self):
+        """Copy /modal or /dynamic from an earlier complete result of the same config."""
+        if not self.path.exists():
+            return
+        try:
+            with h5py.File(self.path, "r") as old:
+                if not old.attrs.get("complete", False):
+                    return
+                if old["config"][()].decode() != self.case.resolved_yaml():
+                    return
+                for g in ("modal", "dynamic"):
+                    if g in old and g not in self._written:
+                        old.copy(old[g], self.f, name=g)
+                    elif g == "modal" and g in old and g in self._written:
+                        for medium in old["modal"]:
+                            if medium not in self.f["modal"]:
+                                old.copy(old["modal"][medium], self.f["modal"], name=medium)
+        except (OSError, KeyError):
+            return
+
+    def mesh(self, sys_):
+        g = self.f.create_group("mesh")
+        m = sys_.mesh
+        _dataset(g, "points", m.points, "m", True)
+        _dataset(g, "triangles", m.triangles, "1", True)
+        _dataset(g, "region", m.region, "1", True, description="0 water, i ply i")
+        _dataset(g, "fin_nodes", sys_.u_nodes, "m", True)
+        _dataset(g, "fin_elements", sys_.tri6, "1", True)
+        _dataset(g, "fin_element_ply", sys_.ply_of, "1", True)
+        if sys_.has_water:
+            _dataset(g, "pressure_nodes", sys_.p_vertices, "1", True)
+        g.attrs["pivot"] = np.asarray(sys_.case.fin.pivot)
+        g.attrs["tip_node"] = sys_.tip
+        self._written.add("mesh")
+
+    def modal(self, res, sys_):
+        g = self.f.require_group("modal").create_group(res.medium)
+        _dataset(g, "frequency", res.frequency, "Hz")
+        _dataset(g, "omega2", res.omega2, "rad^2/s^2")
+        _dataset(g, "fin_energy_fraction", res.fin_energy_fraction, "1",
+                 description="u^T K u / (u^T K u + p^T Q p); a fin mode above 0.5")
+        _dataset(g, "residual", res.residual, "1", description="normwise backward error")
+        _dataset(g, "u", sys_.expand_u(res.u), "m", True,
+                 description="mode shapes on /mesh/fin_nodes, u^T M u + p^T H p / omega^4 = 1")
+        if res.p is not None:
+            _dataset(g, "p", sys_.expand_p(res.p), "Pa", True, description="on /mesh/pressure_nodes")
+        for k, v in res.timings.items():
+            g.attrs[f"time_{k}"] = v
+        self._written.add("modal")
+
+    def dynamic(self, out: dict, summary: dict, attrs: dict):
+        g = self.f.create_group("dynamic")
+        units = {"time": "s", "pitch": "rad", "heave": "m", "thrust": "N/m", "lift": "N/m",
+                 "moment": "N m/m", "force_x_pool": "N/m", "force_y_pool": "N/m",
+                 "tip_displacement": "m"}
+        for k, u in units.items():
+            _dataset(g, k, out[k], u, True)
+        s = g.create_group("snapshots")
+        _dataset(s, "time", out["snap_time"], "s")
+        _dataset(s, "u", out["snap_u"], "m", True, description="on /mesh/fin_nodes, fin frame")
+        if out.get("snap_p") is not None:
+            _dataset(s, "p", out["snap_p"], "Pa", True, description="on /mesh/pressure_nodes")
+        for k, v in summary.items():
+            g.attrs[k] = v
+        for k, v in attrs.items():
+            g.attrs[k] = v
+        self._written.add("dynamic")
+
+
+def open_result(path: str | Path) -> h5py.File:
+    """Open a complete fincli result for reading; a clear error otherwise."""
+    path = Path(path)
+    if not path.exists():
+        raise ResultError(f"{path}: no such result file")
+    try:
+        f = h5py.File(path, "r")
+    except OSError:
+        raise ResultError(f"{path}: not an HDF5 file") from None
+    if f.attrs.get("software") != "fincli":
+        f.close()
+        raise ResultError(f"{path}: not a fincli result")
+    if not f.attrs.get("complete", False):
+        f.close()
+        raise ResultError(f"{path}: incomplete result (the run that wrote it did not finish); run it again")
+    return f

@@ -1,0 +1,86 @@
+"""The analyses as library calls: mesh, assemble, solve, write. The CLI is a thin layer over these.
+
+Each `run_*` takes a validated `Case`, returns what it computed and its phase timings, and
+writes its result file atomically (`results.ResultWriter`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import dynamic as dyn
+from . import modal
+from .config import Case
+from .geometry import get_mesh
+from .results import ResultWriter
+from .system import System, assemble
+
+
+@dataclass
+class Prepared:
+    system: System
+    mesh_reused: bool
+    timings: dict = field(default_factory=dict)
+
+
+def prepare(case: Case, mesh_dir: str | Path = "meshes", water: bool = True) -> Prepared:
+    """Mesh (or reuse the stored mesh) and assemble the case."""
+    t0 = time.perf_counter()
+    mesh, reused = get_mesh(case, mesh_dir)
+    t1 = time.perf_counter()
+    sys_ = assemble(case, mesh, water=water)
+    t2 = time.perf_counter()
+    return Prepared(sys_, reused, {"mesh": t1 - t0, "assembly": t2 - t1})
+
+
+def run_mesh(case: Case, mesh_dir: str | Path = "meshes") -> dict:
+    t0 = time.perf_counter()
+    mesh, reused = get_mesh(case, mesh_dir)
+    info = mesh.summary()
+    info["reused"] = reused
+    info["time"] = time.perf_counter() - t0
+    info["path"] = str(Path(mesh_dir) / f"{case.name}.msh")
+    return info
+
+
+def run_modal(case: Case, media: tuple[str, ...], modes: int, output: str | Path,
+              mesh_dir: str | Path = "meshes", status=None) -> dict:
+    """Eigen-solve each medium and write /modal/<medium> (and /mesh, /config) to `output`."""
+    say = status or (lambda msg: None)
+    needs_water = any(m != "vacuum" for m in media)
+    say("meshing and assembling")
+    prep = prepare(case, mesh_dir, water=needs_water)
+    results = {}
+    for medium in media:
+        say(f"solving {medium}")
+        t0 = time.perf_counter()
+        results[medium] = modal.solve(prep.system, medium, modes)
+        prep.timings[f"solve {medium}"] = time.perf_counter() - t0
+    with ResultWriter(output, case) as w:
+        w.mesh(prep.system)
+        for res in results.values():
+            w.modal(res, prep.system)
+    return {"results": results, "timings": prep.timings, "system": prep.system,
+            "mesh_reused": prep.mesh_reused, "output": str(output)}
+
+
+def run_dynamic(case: Case, output: str | Path, mesh_dir: str | Path = "meshes",
+                duration: float | None = None, time_step: float | None = None,
+                progress=None, status=None) -> dict:
+    """Integrate the heave + pitch response and write /dynamic (and /mesh, /config)."""
+    say = status or (lambda msg: None)
+    say("meshing and assembling")
+    prep = prepare(case, mesh_dir, water=True)
+    say("time stepping")
+    out, summary, tm = dyn.run(prep.system, duration, time_step, progress)
+    prep.timings.update({f"dynamic {k}": v for k, v in tm.items()})
+    d = case.dynamic
+    attrs = {"scheme": d.scheme, "start": d.start,
+             "time_step": time_step or d.time_step, "duration": duration or d.duration}
+    with ResultWriter(output, case) as w:
+        w.mesh(prep.system)
+        w.dynamic(out, summary, attrs)
+    return {"histories": out, "summary": summary, "timings": prep.timings,
+            "system": prep.system, "output": str(output)}
