@@ -15,7 +15,8 @@ A writer works on a temporary file beside the target and renames it over the tar
 when everything is written, with `complete` set last: a crash or Ctrl-C leaves the earlier
 result untouched. Groups of an earlier complete result of the same config that this run
 does not write (the modal results when `fin dynamic` runs, and the other way round) are
-carried over.
+carried over when the model they were computed on (fin, materials, section, water, pool,
+mesh) is the same; each group keeps the config of the run that made it in its `config` attribute.
 """
 
 from __future__ import annotations
@@ -26,11 +27,19 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+import yaml
 
 from . import __version__
 
 FORMAT = 1
 TMP_SUFFIX = ".tmp.h5"
+MODEL_KEYS = ("fin", "materials", "section", "water", "pool", "mesh")
+
+
+def same_model(config_a: str, config_b: str) -> bool:
+    """Do two resolved configs (YAML text) describe the same fin, water and mesh?"""
+    a, b = yaml.safe_load(config_a), yaml.safe_load(config_b)
+    return all(a.get(k) == b.get(k) for k in MODEL_KEYS)
 
 
 class ResultError(RuntimeError):
@@ -95,7 +104,7 @@ class ResultWriter:
             with h5py.File(self.path, "r") as old:
                 if not old.attrs.get("complete", False):
                     return
-                if old["config"][()].decode() != self.case.resolved_yaml():
+                if not same_model(old["config"][()].decode(), self.case.resolved_yaml()):
                     return
                 for g in ("modal", "dynamic"):
                     if g in old and g not in self._written:
@@ -124,6 +133,7 @@ class ResultWriter:
 
     def modal(self, res, sys_):
         g = self.f.require_group("modal").create_group(res.medium)
+        g.attrs["config"] = self.case.resolved_yaml()
         _dataset(g, "frequency", res.frequency, "Hz")
         _dataset(g, "omega2", res.omega2, "rad^2/s^2")
         _dataset(g, "fin_energy_fraction", res.fin_energy_fraction, "1",
@@ -139,6 +149,7 @@ class ResultWriter:
 
     def dynamic(self, out: dict, summary: dict, attrs: dict):
         g = self.f.create_group("dynamic")
+        g.attrs["config"] = self.case.resolved_yaml()
         units = {"time": "s", "pitch": "rad", "heave": "m", "thrust": "N/m", "lift": "N/m",
                  "moment": "N m/m", "force_x_pool": "N/m", "force_y_pool": "N/m",
                  "tip_displacement": "m"}

@@ -1,0 +1,48 @@
+"""Shared helpers: small cases written inline, built once per module."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+from fincli.config import parse_case
+from fincli.geometry import build_mesh
+from fincli.system import assemble
+
+SEED_LENGTHS = [0.8, 0.6, 0.5, 0.4, 0.3]
+
+
+def case_text(layers, extra: str = "") -> str:
+    """YAML for a case with plies [(length, angle), ...] and extra top-level YAML."""
+    lines = ["fin:", "  layers:"]
+    lines += [f"    - {{length: {l}, angle: {a}}}" for l, a in layers]
+    return "\n".join(lines) + "\n" + extra
+
+
+def make_case(layers, extra: str = "", name: str = "case"):
+    return parse_case(case_text(layers, f"name: {name}\n" + extra), source=f"<{name}>")
+
+
+@functools.lru_cache(maxsize=None)
+def built(layers: tuple, extra: str = "", water: bool = True, stiffness_factor: float = 1.0):
+    """(case, system) for a case, cached across the test session."""
+    case = make_case(layers, extra)
+    return case, assemble(case, build_mesh(case), water=water, stiffness_factor=stiffness_factor)
+
+
+def seed_layers(n: int, first: int):
+    return tuple((SEED_LENGTHS[i], first if i % 2 == 0 else 90 - first) for i in range(n))
+
+
+def beam_frequencies(E_eff, h, length, rho, n=4):
+    """Euler-Bernoulli cantilever: f_n = b_n^2 / (2 pi l^2) sqrt(E h^2 / (12 rho))."""
+    b = np.array([1.8751041, 4.6940911, 7.8547574, 10.9955407])[:n]
+    return b ** 2 / (2 * np.pi * length ** 2) * np.sqrt(E_eff * h ** 2 / (12 * rho))
+
+
+@pytest.fixture
+def tmp_cwd(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    return tmp_path

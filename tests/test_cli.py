@@ -1,0 +1,135 @@
+"""The `fin` command as a user runs it: exit codes, messages, files."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = sorted((ROOT / "configs").glob("[AB]-*L.yaml"))
+
+
+def fin(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "fincli", *map(str, args)], capture_output=True,
+                          text=True, cwd=cwd, timeout=600)
+
+
+ONE_PLY = "fin:\n  layers:\n    - {length: 0.8, angle: 90}\nmodal: {modes: 4, media: [vacuum]}\n"
+
+
+def test_version_and_help():
+    r = fin("--version")
+    assert r.returncode == 0 and r.stdout.startswith("fincli ")
+    r = fin("--help")
+    assert r.returncode == 0 and "modal" in r.stdout and "dynamic" in r.stdout
+
+
+def test_modal_prints_the_table_the_file_holds(tmp_path):
+    cfg = tmp_path / "one.yaml"
+    cfg.write_text(ONE_PLY)
+    r = fin("modal", cfg, "-o", tmp_path / "one.h5", "--mesh-dir", tmp_path / "meshes", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    printed = [float(line.split()[1]) for line in r.stdout.splitlines() if line.strip()[:1].isdigit()]
+    with h5py.File(tmp_path / "one.h5") as f:
+        assert f.attrs["complete"] and f.attrs["software"] == "fincli"
+        freq = f["modal/vacuum/frequency"][()]
+        assert f["modal/vacuum/frequency"].attrs["units"] == "Hz"
+        assert f["modal/vacuum/u"].shape == (4, len(f["mesh/fin_nodes"]), 2)
+        assert "layers" in f["config"][()].decode()
+    np.testing.assert_allclose(printed, freq, rtol=1e-4)
+    np.testing.assert_allclose(freq[0], 3.1719, rtol=3e-3)
+    # A second run reuses the stored mesh and gives the same digits.
+    r2 = fin("mesh", cfg, "--mesh-dir", tmp_path / "meshes")
+    assert "reused" in r2.stdout
+    r3 = fin("modal", cfg, "-o", tmp_path / "two.h5", "--mesh-dir", tmp_path / "meshes")
+    with h5py.File(tmp_path / "one.h5") as a, h5py.File(tmp_path / "two.h5") as b:
+        np.testing.assert_array_equal(a["modal/vacuum/frequency"][()], b["modal/vacuum/frequency"][()])
+    assert r3.returncode == 0
+
+
+BAD = [
+    ("fin:\n  layers:\n    - {length: -0.8}\n", "fin.layers[0].length", "> 0"),
+    ("fin:\n  layers:\n    - {length: 0.8}\n    - {length: 0.9}\n", "fin.layers[1].length", "longer"),
+    ("fin:\n  layers: []\n", "fin.layers", "at least one"),
+    ("fin: {}\n", "fin.layers", "required"),
+    ("fin:\n  layrs: []\n", "fin.layrs", "did you mean 'layers'"),
+    ("fin:\n  layers:\n    - {length: abc}\n", "fin.layers[0].length", "expected a number"),
+    ("fin:\n  layers:\n    - {length: 0.8, material: steel}\n", "fin.layers[0].material", "unknown material"),
+    ("fin:\n  layers:\n    - {length: 6.0}\n", "fin.root", "inside the pool"),
+    ("fin:\n  layers:\n    - {length: 0.8}\nmesh: {fin_size: 0.01}\n", "mesh.fin_size", "thinnest"),
+    ("fin:\n  layers:\n    - {length: 0.8}\nmesh: {far_size: 0.001}\n", "mesh.far_size", "fin_size"),
+    ("fin:\n  layers:\n    - {length: 0.8}\npool: {boundaries: {top: open}}\n", "pool.boundaries.top", "free"),
+    ("fin:\n  layers:\n    - {length: 0.8}\nmodal: {modes: 0}\n", "modal.modes", ">= 1"),
+    ("fin:\n  layers:\n    - {length: 0.8}\nmodal: {media: [air]}\n", "modal.media[0]", "vacuum"),
+    ("fin:\n  layers:\n    - {length: 0.8}\ndynamic: {time_step: 20}\n", "dynamic.time_step", "below"),
+    ("fin:\n  layers:\n    - {length: 0.8}\ndynamic: {scheme: euler}\n", "dynamic.scheme", "newmark"),
+    ("fin:\n  layers:\n    - {length: 0.8}\nwater: {density: .nan}\n", "water.density", "finite"),
+    ("fin:\n  layers:\n    - {length: 0.8}\nmaterials: {ply: {micromechanics: {fiber_fraction: 1.5}}}\n",
+     "materials.ply.micromechanics.fiber_fraction", "< 1"),
+    ("fin:\n  layers:\n    - {length: 0.8}\nmaterials:\n  ply:\n    orthotropic: {E1: 1.0e10, E2: 1.0e9, E3: 1.0e9, "
+     "G12: 1.0e9, G13: 1.0e9, G23: 1.0e9, nu12: 0.3, nu13: 0.3, nu23: 1.5, density: 1500}\n",
+     "materials.ply.orthotropic", "not positive definite"),
+    ("[1, 2]\n", "", "mapping"),
+    ("fin: [\n", "", "not valid YAML"),
+    ("extends: nowhere.yaml\nfin:\n  layers:\n    - {length: 0.8}\n", "extends", "not found"),
+]
+
+
+@pytest.mark.parametrize("text, key, words", BAD)
+def test_bad_config_is_one_line_exit_2_and_writes_nothing(tmp_path, text, key, words):
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(text)
+    r = fin("modal", cfg, "-o", tmp_path / "out.h5", "--mesh-dir", tmp_path / "meshes", cwd=tmp_path)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    lines = [line for line in r.stderr.splitlines() if line.startswith("error:")]
+    assert len(lines) == 1, r.stderr
+    assert f"{cfg}: {key}" in lines[0] and words in lines[0], lines[0]
+    assert not (tmp_path / "out.h5").exists()
+    assert not (tmp_path / "meshes").exists()
+
+
+def test_missing_file_and_extends_loop(tmp_path):
+    r = fin("validate", tmp_path / "nope.yaml")
+    assert r.returncode == 2 and "file not found" in r.stderr and "Traceback" not in r.stderr
+    (tmp_path / "a.yaml").write_text("extends: b.yaml\n")
+    (tmp_path / "b.yaml").write_text("extends: a.yaml\n")
+    r = fin("validate", tmp_path / "a.yaml")
+    assert r.returncode == 2 and "extends" in r.stderr and "loop" in r.stderr
+
+
+def test_validate_prints_the_resolved_case():
+    r = fin("validate", ROOT / "configs" / "A-3L.yaml")
+    assert r.returncode == 0, r.stderr
+    assert "name: A-3L" in r.stdout and "sound_speed: 1450" in r.stdout
+    assert "extends" not in r.stdout
+
+
+@pytest.mark.parametrize("config", CONFIGS, ids=[c.stem for c in CONFIGS])
+def test_shipped_config_smoke_runs(tmp_path, config):
+    """Every shipped config runs `fin modal` and a short `fin dynamic` on a coarse mesh,
+    into one file; every fin mode is lower in water than in vacuum."""
+    import yaml
+
+    n = len(yaml.safe_load(config.read_text())["fin"]["layers"])
+    coarse = ["--fin-size", 5.8e-3 / n, "--far-size", 0.3, "--mesh-dir", tmp_path / "meshes"]
+    out = tmp_path / f"{config.stem}.h5"
+    r = fin("modal", config, "-o", out, *coarse)
+    assert r.returncode == 0, r.stderr
+    assert "wet/dry ratio of f1" in r.stdout
+    r = fin("dynamic", config, "-o", out, "--duration", 0.05, *coarse)
+    assert r.returncode == 0, r.stderr
+    with h5py.File(out) as f:
+        assert f.attrs["complete"]
+        v = f["modal/vacuum/frequency"][()]
+        w = f["modal/water/frequency"][()]
+        share = f["modal/water/fin_energy_fraction"][()]
+        fin_w = w[share > 0.5]
+        assert len(fin_w) >= 4
+        assert np.all(fin_w < v[:len(fin_w)])
+        lift = f["dynamic/lift"][()]
+        assert len(lift) == 6 and np.all(np.isfinite(lift))
+        assert f["dynamic/lift"].attrs["units"] == "N/m"

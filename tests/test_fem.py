@@ -1,0 +1,126 @@
+"""Element-level mathematics: patch tests, exact integrals, a convergence rate."""
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from fincli.fem import assembly as asm
+from fincli.fem.elements import p2_nodes, p2_shape
+from fincli.system import assemble
+from fincli.geometry import build_mesh
+
+from conftest import make_case
+
+D_ISO = np.array([[3.0, 1.0, 0.0], [1.0, 3.0, 0.0], [0.0, 0.0, 1.0]])
+
+
+def square_mesh(n):
+    """Structured right-triangle mesh of the unit square, n cells a side."""
+    x = np.linspace(0, 1, n + 1)
+    X, Y = np.meshgrid(x, x, indexing="ij")
+    pts = np.stack([X.ravel(), Y.ravel()], 1)
+    idx = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    tri = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    return pts, tri
+
+
+def test_p2_shape_functions_partition_unity_and_nodality():
+    ref = np.array([[0, 0], [1, 0], [0, 1], [0.5, 0], [0.5, 0.5], [0, 0.5]], float)
+    N, dN = p2_shape(ref)
+    np.testing.assert_allclose(N, np.eye(6), atol=1e-14)
+    xi = np.random.default_rng(0).random((7, 2)) * 0.5
+    N, dN = p2_shape(xi)
+    np.testing.assert_allclose(N.sum(1), 1.0, atol=1e-14)
+    np.testing.assert_allclose(dN.sum(1), 0.0, atol=1e-13)
+
+
+@pytest.fixture(scope="module")
+def fin_free():
+    """The P2 fin of a 2-ply case with no clamp (for rigid-body checks)."""
+    case = make_case([(0.3, 0), (0.2, 90)], "mesh: {fin_size: 2.0e-3, far_size: 0.3}\n")
+    return assemble(case, build_mesh(case), water=True, clamp=False)
+
+
+def test_rigid_body_motions_have_zero_strain_energy(fin_free):
+    s = fin_free
+    x, y = s.u_nodes[:, 0], s.u_nodes[:, 1]
+    for u in (np.stack([np.ones_like(x), 0 * x], 1), np.stack([0 * x, np.ones_like(x)], 1),
+              np.stack([-y + 1.0, x - 2.0], 1)):
+        v = u.ravel()
+        energy = v @ (s.K @ v)
+        scale = np.abs(s.K).sum() * (v @ v) / len(v)
+        assert abs(energy) < 1e-12 * scale
+
+
+def test_linear_field_is_reproduced_exactly():
+    """Prescribe u = A x + b on the boundary of a patch of distorted elements; the interior
+    solution is the same linear field to round-off (the patch test)."""
+    pts, tri = square_mesh(4)
+    rng = np.random.default_rng(1)
+    inner = (pts[:, 0] > 0) & (pts[:, 0] < 1) & (pts[:, 1] > 0) & (pts[:, 1] < 1)
+    pts = pts + inner[:, None] * rng.uniform(-0.08, 0.08, pts.shape)
+    nodes, tri6, _, _ = p2_nodes(pts, tri)
+    K = asm.elasticity_stiffness(nodes, tri6, np.broadcast_to(D_ISO, (len(tri6), 3, 3)))
+    A, b = np.array([[1e-3, 2e-3], [-5e-4, 3e-3]]), np.array([0.1, -0.2])
+    exact = (nodes @ A.T + b).ravel()
+    bnd = np.isclose(nodes[:, 0], 0) | np.isclose(nodes[:, 0], 1) | np.isclose(nodes[:, 1], 0) | np.isclose(nodes[:, 1], 1)
+    fixed = np.repeat(bnd, 2)
+    free = ~fixed
+    u = exact.copy()
+    Kc = K.tocsr()
+    rhs = -Kc[free][:, fixed] @ exact[fixed]
+    u[free] = sp.linalg.spsolve(Kc[free][:, free].tocsc(), rhs)
+    np.testing.assert_allclose(u, exact, atol=1e-13)
+
+
+def test_mass_and_coupling_integrate_exactly(fin_free):
+    s = fin_free
+    case = s.case
+    mass = sum(p.length * p.thickness for p in case.fin.layers) * case.materials["ply"].density
+    ones_x = np.zeros(2 * len(s.u_nodes))
+    ones_x[0::2] = 1.0
+    Mfull = asm.vector_mass(s.u_nodes, s.tri6, np.full(len(s.tri6), case.materials["ply"].density))
+    assert ones_x @ (Mfull @ ones_x) == pytest.approx(mass, rel=1e-12)
+    # sum_j (C^T u)_j = int_Gamma u . n: zero for a translation, 2 A for u = (x, y) (divergence).
+    area = sum(p.length * p.thickness for p in case.fin.layers)
+    Cfull = s.C  # clamp=False: every fin dof is free
+    u = s.u_nodes.ravel()
+    assert (Cfull.T @ u).sum() == pytest.approx(2 * area, rel=1e-10)
+    assert abs((Cfull.T @ ones_x).sum()) < 1e-12 * area
+
+
+def test_water_matrices():
+    pts, tri = square_mesh(6)
+    H = asm.p1_laplace(pts, tri, 2.0)
+    Q = asm.p1_mass(pts, tri, 3.0)
+    one = np.ones(len(pts))
+    np.testing.assert_allclose(H @ one, 0.0, atol=1e-12)
+    assert one @ Q @ one == pytest.approx(3.0)
+    # int grad(x) . grad(x) over the unit square = 1 (times the coefficient).
+    assert pts[:, 0] @ H @ pts[:, 0] == pytest.approx(2.0)
+
+
+def sliding_square_lowest(n):
+    """Lowest eigenvalue of P2 elasticity on the unit square with u_n = 0 on every side."""
+    pts, tri = square_mesh(n)
+    nodes, tri6, _, _ = p2_nodes(pts, tri)
+    K = asm.elasticity_stiffness(nodes, tri6, np.broadcast_to(D_ISO, (len(tri6), 3, 3)))
+    M = asm.vector_mass(nodes, tri6, np.ones(len(tri6)))
+    fixed = np.zeros(2 * len(nodes), bool)
+    fixed[0::2] = np.isclose(nodes[:, 0], 0) | np.isclose(nodes[:, 0], 1)
+    fixed[1::2] = np.isclose(nodes[:, 1], 0) | np.isclose(nodes[:, 1], 1)
+    f = ~fixed
+    w = sla.eigh(K[f][:, f].toarray(), M[f][:, f].toarray(), eigvals_only=True, subset_by_index=[0, 0])
+    return w[0]
+
+
+def test_p2_eigenvalue_converges_at_h4_on_a_smooth_problem():
+    """Sliding walls: the modes are trigonometric, lambda_1 = min(2 mu, lambda + 2 mu) pi^2 / rho."""
+    exact = min(2 * D_ISO[2, 2], D_ISO[0, 0]) * np.pi ** 2
+    ns = [4, 8, 16]
+    err = [abs(sliding_square_lowest(n) - exact) / exact for n in ns]
+    rate = np.polyfit(np.log(1.0 / np.array(ns)), np.log(err), 1)[0]
+    assert rate > 3.5, (err, rate)
+    assert err[-1] < 1e-4

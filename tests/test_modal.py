@@ -1,0 +1,130 @@
+"""Fin and fin-water eigenvalues against independent values (SPEC.md section 8)."""
+
+import numpy as np
+import pytest
+
+from fincli import modal
+from fincli.config import parse_case
+from fincli.geometry import build_mesh
+from fincli.system import assemble
+from fincli.materials import plane_matrix
+
+from conftest import beam_frequencies, built
+
+
+def e_eff(case, angle, section):
+    D = plane_matrix(case.materials["ply"], angle, section)
+    return D[0, 0] - D[0, 1] ** 2 / D[1, 1]
+
+
+@pytest.mark.parametrize("angle, expected", [
+    (90, [3.1719, 19.8777, 55.6582, 109.0679]),
+    (0, [5.6609, 35.4764, 99.3350, 194.6569]),
+])
+def test_cantilever_matches_beam_theory(angle, expected):
+    case, s = built(((0.8, angle),), water=False)
+    # The reference values themselves follow from the formula and the SPEC constants.
+    np.testing.assert_allclose(beam_frequencies(e_eff(case, angle, "plane-strain"), 5.8e-3, 0.8, 1650),
+                               expected, rtol=2e-5)
+    f = modal.solve_vacuum(s, 4).frequency
+    err = np.abs(f - expected) / expected
+    assert np.all(err[:3] < 3e-3), err
+    assert err[3] < 1e-2, err
+
+
+def test_cantilever_other_length_thickness_angle_plane_stress():
+    # A 4 mm ply given by its own thickness (fin.thickness stays the default).
+    case = parse_case("fin:\n  layers:\n    - {length: 0.5, angle: 30, thickness: 4.0e-3}\n"
+                      "section: plane-stress\nmesh: {fin_size: 1.0e-3}\n")
+    s = assemble(case, build_mesh(case), water=False)
+    ref = beam_frequencies(e_eff(case, 30, "plane-stress"), 4.0e-3, 0.5, case.materials["ply"].density)
+    f = modal.solve_vacuum(s, 4).frequency
+    err = np.abs(f - ref) / ref
+    assert np.all(err[:3] < 3e-3), (f, ref)
+    assert err[3] < 1e-2
+
+
+def test_cantilever_convergence_rate_is_that_of_the_clamp_corner():
+    """Uniform refinement of the clamped strip: the clamp/free-face corner is a stress
+    singularity, so f_1 converges at about h^1.5 rather than P2's h^4 (see test_fem for h^4
+    on a smooth problem). Reference: a mesh four times finer than the finest fitted one."""
+    sizes = [4.0e-3, 2.0e-3, 1.0e-3]
+    f = [modal.solve_vacuum(built(((0.2, 0),), f"mesh: {{fin_size: {h}, far_size: 0.3}}\n", water=False)[1], 1)
+         .frequency[0] for h in sizes + [2.5e-4]]
+    err = np.abs(np.array(f[:-1]) - f[-1]) / f[-1]
+    rate = np.polyfit(np.log(sizes), np.log(err), 1)[0]
+    assert 1.2 < rate < 2.5, (err, rate)
+    assert err[-1] < 1e-4
+
+
+def pool_formula(L, H, c0, n_modes=8):
+    f = sorted(c0 / 2 * np.sqrt((m / L) ** 2 + ((2 * n + 1) / (2 * H)) ** 2) for m in range(6) for n in range(4))
+    return np.array(f[:n_modes])
+
+
+def test_pool_modes_of_the_default_pool():
+    _, s = built(((0.8, 0), (0.6, 90)), "mesh: {fin_size: 2.9e-3}\n")
+    r = modal.solve_water(s, 16)
+    pool = r.frequency[r.fin_energy_fraction < 0.5]
+    ref = pool_formula(5.0, 2.0, 1450.0, 3)
+    np.testing.assert_allclose(ref, [181.25, 232.11, 341.98], rtol=1e-4)
+    assert len(pool) >= 3
+    np.testing.assert_allclose(pool[:3], ref, rtol=5e-3)
+    # The first eight modes (the default table) separate cleanly; higher up a fin mode near
+    # 342 Hz mixes with the pool mode (an avoided crossing) and its share drops to ~0.97.
+    share = r.fin_energy_fraction[:8]
+    assert np.all((share > 0.99) | (share < 0.01)), share
+
+
+def test_pool_modes_of_another_pool_and_sound_speed():
+    extra = ("pool: {length: 3.0, depth: 1.2}\nwater: {sound_speed: 1000}\n"
+             "mesh: {fin_size: 2.9e-3, far_size: 0.08}\n")
+    _, s = built(((0.3, 0),), extra)
+    r = modal.solve_water(s, 10)
+    pool = r.frequency[r.fin_energy_fraction < 0.5]
+    ref = pool_formula(3.0, 1.2, 1000.0, 3)
+    np.testing.assert_allclose(pool[:3], ref, rtol=5e-3)
+
+
+@pytest.fixture(scope="module")
+def wet_2ply():
+    _, s = built(((0.8, 0), (0.6, 90)), "mesh: {fin_size: 2.9e-3}\n")
+    return s, modal.solve_water(s, 8), modal.solve_incompressible(s, 8), modal.solve_vacuum(s, 8)
+
+
+def test_incompressible_added_mass_agrees_with_coupled_water(wet_2ply):
+    _, w, inc, _ = wet_2ply
+    fin = w.frequency[w.fin_energy_fraction > 0.5][:4]
+    np.testing.assert_allclose(fin, inc.frequency[:4], rtol=1e-3)
+    # Compressibility can only add to the added mass: water lies at or below the limit.
+    assert np.all(fin <= inc.frequency[:4] * (1 + 1e-9))
+
+
+def test_energy_shares_add_up_to_the_kinetic_energy(wet_2ply):
+    s, w, _, _ = wet_2ply
+    e = modal.energies(s, w.u, w.p)
+    potential = e["fin_strain"] + e["water_compression"]
+    kinetic = w.omega2 * e["fin_kinetic"] + e["water_kinetic"] / w.omega2
+    np.testing.assert_allclose(potential, kinetic, rtol=1e-6)
+
+
+def test_water_lowers_every_fin_mode(wet_2ply):
+    _, w, _, v = wet_2ply
+    fin = w.frequency[w.fin_energy_fraction > 0.5]
+    assert np.all(fin < v.frequency[:len(fin)])
+    assert 0.05 < fin[0] / v.frequency[0] < 0.3
+
+
+def test_eigenpairs_have_small_backward_error_and_are_reproducible(wet_2ply):
+    s, w, inc, v = wet_2ply
+    for r in (w, inc, v):
+        assert np.all(r.residual < 1e-10)
+    again = modal.solve_water(s, 8)
+    np.testing.assert_array_equal(again.frequency, w.frequency)
+    np.testing.assert_array_equal(again.u, w.u)
+
+
+def test_too_many_modes_is_an_error():
+    _, s = built(((0.8, 90),), water=False)
+    with pytest.raises(modal.SolverError, match="modes"):
+        modal.solve_vacuum(s, s.n_u)
