@@ -263,5 +263,32 @@ def format_dynamic_summary(name: str, h: dict, summary: dict) -> str:
     return "\n".join(lines)
 
 
-def entry():
-    app()
+@app.command()
+def report(results: list[Path] = typer.Argument(..., help="Result files (HDF5)."),
+           output: Path = typer.Option(Path("report"), "-o", "--output", help="Report folder.")):
+    """Tables and figures of the study beside the paper's: writes OUTPUT/README.md and PNGs."""
+    with guard():
+        from .report import write_report
+
+        path = write_report(results, output)
+        typer.echo(f"wrote {path}")
+
+
+@app.command()
+def export(result: Path = typer.Argument(..., help="Result file (HDF5)."),
+           output: Path = typer.Option(Path("export"), "-o", "--output", help="Folder for the VTU/PVD files.")):
+    """Mode shapes and dynamic snapshots for ParaView (VTU files, PVD collections)."""
+    with guard():
+        from .export import export as do_export
+
+        for p in do_export(result, output):
+            typer.echo(f"wrote {p}")
+
+
+@app.command()
+def show(result: Path = typer.Argument(..., help="Result file (HDF5).")):
+    """Print what a result file holds: case, media, frequencies, dynamic summary."""
+    with guard():
+        from .results import describe
+
+        typer.echo(describe(result))

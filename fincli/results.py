@@ -183,3 +183,29 @@ def open_result(path: str | Path) -> h5py.File:
         f.close()
         raise ResultError(f"{path}: incomplete result (the run that wrote it did not finish); run it again")
     return f
+
+
+def describe(path: str | Path) -> str:
+    """A plain-text account of a result file (for `fin show`)."""
+    with open_result(path) as f:
+        a = f.attrs
+        lines = [f"{path}: case {a['name']}, written by fincli {a['version']} on {a['created']}"]
+        m = f["mesh"]
+        lines.append(f"  mesh: {len(m['points'])} vertices, {len(m['triangles'])} triangles, "
+                     f"{len(m['fin_nodes'])} fin P2 nodes")
+        for medium in f.get("modal", {}):
+            g = f["modal"][medium]
+            fr = g["frequency"][()]
+            share = g["fin_energy_fraction"][()]
+            cells = [f"{x:.4g}" + ("" if s > 0.5 else " (pool)") for x, s in zip(fr, share)]
+            lines.append(f"  modal/{medium} [Hz]: " + ", ".join(cells))
+        if "dynamic" in f:
+            g = f["dynamic"]
+            t = g["time"][()]
+            lines.append(f"  dynamic: {len(t) - 1} steps to {t[-1]:.4g} s, {g.attrs.get('scheme', '?')}, "
+                         f"start {g.attrs.get('start', '?')}, {len(g['snapshots/time'])} snapshots")
+            for q, u in (("thrust", "N/m"), ("lift", "N/m"), ("moment", "N m/m")):
+                y = g[q][()]
+                lines.append(f"    {q:<7} mean {y.mean():>10.4g}  peak {y[np.argmax(np.abs(y))]:>10.4g}  "
+                             f"rms {np.sqrt(np.mean(y ** 2)):>10.4g} {u}")
+    return "\n".join(lines)

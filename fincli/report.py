@@ -1,0 +1,292 @@
+"""The study report: our tables and figures beside the paper's (markdown + PNG).
+
+`write_report(paths, out_dir)` reads complete result files, groups the cases into families by
+the first letter of their name (A: first ply along the fin, B: first ply spanwise) and the
+number of plies, and writes `out_dir/README.md` with the frequency tables next to the paper's
+Tables 1-4, the order of the layups by f_1, the 5-ply water mode shapes (paper Fig. 2), the
+thrust / lift / moment histories (Figs. 3-8), the A-5L pressure field (Fig. 9) and a
+per-cycle summary.
+"""
+
+from __future__ import annotations
+
+import re
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .results import ResultError, open_result
+
+FAMILIES = {"A": "0/90/0/90/0 (first ply along the fin)", "B": "90/0/90/0/90 (first ply spanwise)"}
+
+
+def paper_tables() -> dict:
+    text = resources.files("fincli").joinpath("data/paper_tables.yaml").read_text()
+    return yaml.safe_load(text)
+
+
+class Case:
+    """What the report needs of one result file, read once."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        with open_result(path) as f:
+            self.name = str(f.attrs["name"])
+            cfg = yaml.safe_load(f["config"][()].decode())
+            self.n_plies = len(cfg["fin"]["layers"])
+            self.angles = [p.get("angle", 0) for p in cfg["fin"]["layers"]]
+            self.modal = {}
+            for medium in f.get("modal", {}):
+                g = f["modal"][medium]
+                self.modal[medium] = {k: g[k][()] for k in ("frequency", "fin_energy_fraction")}
+                if medium == "water" and self.n_plies == 5:
+                    self.modal[medium]["u"] = g["u"][:6]
+                    self.modal[medium]["p"] = g["p"][:6]
+            self.dynamic = None
+            if "dynamic" in f:
+                g = f["dynamic"]
+                self.dynamic = {k: g[k][()] for k in ("time", "thrust", "lift", "moment", "tip_displacement")}
+                self.dynamic["attrs"] = dict(g.attrs)
+                self.dynamic["snap_time"] = g["snapshots/time"][()]
+            m = f["mesh"]
+            self.mesh = {k: m[k][()] for k in ("points", "triangles", "region", "fin_nodes", "fin_elements")}
+            if "pressure_nodes" in m:
+                self.mesh["pressure_nodes"] = m["pressure_nodes"][()]
+        match = re.match(r"([A-Za-z]+)-?(\d+)L", self.name)
+        self.family = match.group(1) if match else self.name
+
+    def snapshots_at(self, times):
+        """(u, p) snapshots closest to the given times."""
+        with open_result(self.path) as f:
+            s = f["dynamic/snapshots"]
+            t = s["time"][()]
+            idx = [int(np.argmin(np.abs(t - tt))) for tt in times]
+            return [(float(t[i]), s["u"][i], s["p"][i]) for i in idx]
+
+
+def _order(values: dict) -> str:
+    """'3L > 5L > 4L > 2L' from {n_plies: f1}."""
+    return " > ".join(f"{n}L" for n, _ in sorted(values.items(), key=lambda kv: -kv[1]))
+
+
+def _fin_modes(c: Case, medium: str) -> np.ndarray:
+    m = c.modal[medium]
+    if medium == "water":
+        return m["frequency"][m["fin_energy_fraction"] > 0.5]
+    return m["frequency"]
+
+
+def frequency_tables(cases: list[Case], paper: dict) -> tuple[list[str], dict]:
+    lines, orders = [], {}
+    for fam in sorted({c.family for c in cases}):
+        fam_cases = sorted((c for c in cases if c.family == fam), key=lambda c: c.n_plies)
+        for medium, table in (("vacuum", {"A": 1, "B": 3}), ("water", {"A": 2, "B": 4})):
+            have = [c for c in fam_cases if medium in c.modal]
+            if not have:
+                continue
+            k = max(len(c.modal[medium]["frequency"]) for c in have)
+            tno = table.get(fam)
+            lines.append(f"### Family {fam}, {medium}" + (f" (paper Table {tno})" if tno else ""))
+            lines.append("")
+            lines.append(f"{FAMILIES.get(fam, fam)}. Frequencies f_n [Hz]; ours, then the paper's."
+                         + (" Pool modes (fin energy share < 0.5) in italics." if medium == "water" else ""))
+            lines.append("")
+            lines.append("| layup | source | " + " | ".join(f"f{i + 1}" for i in range(k)) + " |")
+            lines.append("|---|---|" + "---|" * k)
+            ours_f1, paper_f1 = {}, {}
+            for c in have:
+                m = c.modal[medium]
+                cells = []
+                for i, fr in enumerate(m["frequency"]):
+                    pool = medium == "water" and m["fin_energy_fraction"][i] < 0.5
+                    cells.append(f"*{fr:.2f}*" if pool else f"{fr:.2f}")
+                lines.append(f"| {c.name} | fincli | " + " | ".join(cells) + " |")
+                pv = paper.get(fam, {}).get(medium, {}).get(c.n_plies)
+                if pv:
+                    lines.append(f"| {c.name} | paper | " + " | ".join(f"{v:.2f}" for v in pv[:k]) + " |")
+                    paper_f1[c.n_plies] = pv[0]
+                ours_f1[c.n_plies] = _fin_modes(c, medium)[0]
+            lines.append("")
+            ours_o, paper_o = _order(ours_f1), _order(paper_f1) if paper_f1 else ""
+            same = paper_o and ours_o == paper_o
+            orders[(fam, medium)] = (ours_o, paper_o, same)
+            lines.append(f"Order by f1 (highest first): fincli **{ours_o}**"
+                         + (f"; paper **{paper_o}** — {'the same' if same else 'different'}." if paper_o else "."))
+            lines.append("")
+    return lines, orders
+
+
+def _mpl():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _fin_outline_plot(ax, c: Case, u=None, scale=0.0, color="k"):
+    nodes = c.mesh["fin_nodes"] + (scale * u if u is not None else 0.0)
+    tri = c.mesh["fin_elements"][:, :3]
+    ax.triplot(nodes[:, 0], nodes[:, 1], tri, color=color, lw=0.2)
+
+
+def figure_mode_shapes(c: Case, out: Path) -> str | None:
+    if "water" not in c.modal or "u" not in c.modal["water"]:
+        return None
+    plt = _mpl()
+    m = c.modal["water"]
+    pts = c.mesh["points"]
+    wtri = c.mesh["triangles"][c.mesh["region"] == 0]
+    pn = c.mesh["pressure_nodes"]
+    # Pressure on the mesh vertices (zero where there is no pressure node: the fin).
+    fig, axes = plt.subplots(3, 2, figsize=(11, 8.5), constrained_layout=True)
+    x0, x1 = c.mesh["fin_nodes"][:, 0].min(), c.mesh["fin_nodes"][:, 0].max()
+    y0 = c.mesh["fin_nodes"][:, 1].mean()
+    for j, ax in enumerate(axes.ravel()[: len(m["u"])]):
+        u, p = m["u"][j], m["p"][j]
+        pv = np.zeros(len(pts))
+        pv[pn] = p
+        lim = np.abs(pv).max() or 1.0
+        ax.tricontourf(pts[:, 0], pts[:, 1], wtri, pv, levels=21, cmap="RdBu_r", vmin=-lim, vmax=lim)
+        scale = 0.15 * (x1 - x0) / (np.abs(u).max() or 1.0)
+        _fin_outline_plot(ax, c, u, scale)
+        ax.set_xlim(x0 - 0.3, x1 + 0.3)
+        ax.set_ylim(y0 - 0.35, y0 + 0.35)
+        ax.set_aspect("equal")
+        kind = "fin" if m["fin_energy_fraction"][j] > 0.5 else "pool"
+        ax.set_title(f"mode {j + 1}: {m['frequency'][j]:.2f} Hz ({kind})", fontsize=9)
+        ax.set_xlabel("x [m]", fontsize=8)
+        ax.set_ylabel("y [m]", fontsize=8)
+    fig.suptitle(f"{c.name} in water: mode shapes (exaggerated) and pressure (red +, blue -)")
+    path = out / f"modes_{c.name}_water.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path.name
+
+
+QUANT = {"thrust": ("thrust T [N/m]", "Figs. 3 / 6"), "lift": ("lift L [N/m]", "Figs. 4 / 7"),
+         "moment": ("moment M_z [N m/m]", "Figs. 5 / 8")}
+
+
+def figure_histories(cases: list[Case], fam: str, out: Path) -> str | None:
+    have = sorted((c for c in cases if c.family == fam and c.dynamic is not None), key=lambda c: c.n_plies)
+    if not have:
+        return None
+    plt = _mpl()
+    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True, constrained_layout=True)
+    for ax, (q, (label, _)) in zip(axes, QUANT.items()):
+        for c in have:
+            ax.plot(c.dynamic["time"], c.dynamic[q], lw=1.0, label=c.name)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.axhline(0, color="k", lw=0.5)
+    axes[0].legend(ncol=4, fontsize=8)
+    axes[-1].set_xlabel("time t [s]")
+    fig.suptitle(f"Family {fam}, {FAMILIES.get(fam, '')}: fin-frame forces per metre of span")
+    path = out / f"forces_{fam}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path.name
+
+
+def figure_pressure_snapshots(c: Case, out: Path, times=(2.0, 4.0, 6.0, 8.0)) -> str | None:
+    if c.dynamic is None or len(c.dynamic["snap_time"]) == 0:
+        return None
+    times = [t for t in times if t <= c.dynamic["snap_time"][-1] + 1e-9] or [c.dynamic["snap_time"][-1]]
+    plt = _mpl()
+    snaps = c.snapshots_at(times)
+    pts = c.mesh["points"]
+    wtri = c.mesh["triangles"][c.mesh["region"] == 0]
+    pn = c.mesh["pressure_nodes"]
+    fig, axes = plt.subplots(len(snaps), 1, figsize=(9, 2.6 * len(snaps)), constrained_layout=True, squeeze=False)
+    lim = max(np.abs(p).max() for _, _, p in snaps) or 1.0
+    for ax, (t, u, p) in zip(axes[:, 0], snaps):
+        pv = np.full(len(pts), np.nan)
+        pv[pn] = p
+        cs = ax.tricontourf(pts[:, 0], pts[:, 1], wtri, np.nan_to_num(pv), levels=np.linspace(-lim, lim, 25),
+                            cmap="RdBu_r")
+        ax.tricontour(pts[:, 0], pts[:, 1], wtri, np.nan_to_num(pv), levels=np.linspace(-lim, lim, 13),
+                      colors="k", linewidths=0.3)
+        _fin_outline_plot(ax, c, u, 1.0, color="y")
+        ax.set_aspect("equal")
+        ax.set_title(f"t = {t:.2f} s (deformation true scale)", fontsize=9)
+        ax.set_ylabel("y [m]")
+        fig.colorbar(cs, ax=ax, label="p [Pa]", shrink=0.8)
+    axes[-1, 0].set_xlabel("x [m]")
+    fig.suptitle(f"{c.name}: pressure in the moving frame and the deformed fin (paper Fig. 9)")
+    path = out / f"pressure_{c.name}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path.name
+
+
+def summary_table(cases: list[Case]) -> list[str]:
+    have = [c for c in sorted(cases, key=lambda c: (c.family, c.n_plies)) if c.dynamic is not None]
+    if not have:
+        return []
+    lines = ["| case | cycle | thrust mean | thrust peak | lift mean | lift peak | moment mean | moment peak | tip peak [mm] |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for c in have:
+        a = c.dynamic["attrs"]
+        n = int(a.get("cycles", 0))
+        tip = np.abs(c.dynamic["tip_displacement"][:, 1]).max() * 1e3
+        for k in range(n):
+            lines.append(f"| {c.name} | {k + 1} | " + " | ".join(
+                f"{a[f'{q}_{s}'][k]:.3g}" for q in ("thrust", "lift", "moment") for s in ("mean", "peak"))
+                + f" | {tip:.1f} |")
+        if n == 0:
+            lines.append(f"| {c.name} | (< 1 cycle) | " + " | ".join(
+                f"{v:.3g}" for q in ("thrust", "lift", "moment")
+                for v in (c.dynamic[q].mean(), c.dynamic[q][np.argmax(np.abs(c.dynamic[q]))])) + f" | {tip:.1f} |")
+    return lines
+
+
+def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
+    """Write out_dir/README.md and its figures; returns the README path."""
+    out = Path(out_dir)
+    cases = [Case(p) for p in paths]
+    if not cases:
+        raise ResultError("no result files given")
+    out.mkdir(parents=True, exist_ok=True)
+    paper = paper_tables()
+    lines = ["# fincli seed study: our numbers beside the paper's", "",
+             "Mahiou, Razafimahery & Rakotomanana, COMPDYN 2011. The paper's ply constants are not all "
+             "published (SPEC.md section 8), so its frequencies are not a target; the order of the layups "
+             "by f1 inside each family is the comparison that carries over.", "",
+             "Cases: " + ", ".join(f"`{c.name}` ({'/'.join(str(int(a)) for a in c.angles)} deg)" for c in cases), "",
+             "## Frequencies", ""]
+    tables, orders = frequency_tables(cases, paper)
+    lines += tables
+    lines += ["## Order of the layups by f1", "", "| family | medium | fincli | paper | same |", "|---|---|---|---|---|"]
+    for (fam, medium), (o, p, same) in sorted(orders.items()):
+        lines.append(f"| {fam} | {medium} | {o} | {p} | {'yes' if same else 'no'} |")
+    lines.append("")
+    five = [c for c in cases if c.n_plies == 5 and "water" in c.modal]
+    if five:
+        lines += ["## Mode shapes in water (paper Fig. 2)", ""]
+        for c in five:
+            name = figure_mode_shapes(c, out)
+            if name:
+                lines += [f"![{c.name} water modes]({name})", ""]
+    dyn = [c for c in cases if c.dynamic is not None]
+    if dyn:
+        lines += ["## Thrust, lift and moment (paper Figs. 3-8)", "",
+                  "Fin frame, per metre of span: thrust T = -R_x, lift L = R_y, moment about the ankle.", ""]
+        for fam in sorted({c.family for c in dyn}):
+            name = figure_histories(cases, fam, out)
+            if name:
+                lines += [f"![forces {fam}]({name})", ""]
+        a5 = next((c for c in dyn if c.family == "A" and c.n_plies == 5), dyn[0])
+        name = figure_pressure_snapshots(a5, out)
+        if name:
+            lines += ["## Pressure field (paper Fig. 9)", "", f"![pressure {a5.name}]({name})", ""]
+        lines += ["## Per-cycle summary", "", "Forces in N/m, moments in N m/m; peak is the value of largest magnitude.", ""]
+        lines += summary_table(cases) + [""]
+    readme = out / "README.md"
+    tmp = readme.with_suffix(".md.tmp")
+    tmp.write_text("\n".join(lines))
+    tmp.replace(readme)
+    return readme
