@@ -371,7 +371,8 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     _check_tree(ck, data, DEFAULTS, "")
     # Materials replace the default set only by name: a file that defines 'carbon' keeps 'ply'.
     user_materials = data.get("materials", {})
-    ck.keys(user_materials, list(user_materials), "materials")
+    if not isinstance(user_materials, dict):
+        ck.fail("materials", f"expected a mapping of material names, got {_typename(user_materials)}")
     cfg = deep_merge({k: v for k, v in DEFAULTS.items() if k != "materials"},
                      {k: v for k, v in data.items() if k != "materials"})
     cfg["materials"] = deep_merge(DEFAULTS["materials"], {})

@@ -13,9 +13,11 @@ while the geometry and the sizes stay the same.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
+import signal
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -122,138 +124,154 @@ def build_mesh(case: Case) -> Mesh:
         return read_msh(p)
 
 
+@contextlib.contextmanager
 def _gmsh_session():
+    """An initialised gmsh that leaves the process's signal handlers as it found them.
+
+    gmsh installs handlers of its own (SIGTERM back to the default, for one), which would
+    turn a clean SIGTERM exit into a kill; interruptible=False keeps Python's SIGINT.
+    """
     import gmsh
 
-    # interruptible=False keeps Python's own SIGINT handling (clean Ctrl-C).
+    saved = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     gmsh.initialize(readConfigFiles=False, interruptible=False)
-    gmsh.option.setNumber("General.Terminal", 0)
-    gmsh.option.setNumber("General.NumThreads", 1)
-    return gmsh
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.option.setNumber("General.NumThreads", 1)
+        yield gmsh
+    finally:
+        gmsh.finalize()
+        for sig, handler in saved.items():
+            if handler is not None:
+                signal.signal(sig, handler)
 
 
 def _build(case: Case, path: Path) -> None:
-    gmsh = _gmsh_session()
-    try:
-        gmsh.model.add(case.name)
-        occ = gmsh.model.occ
-        L, H = case.pool.length, case.pool.depth
-        x0, y0 = case.fin.root
-        pool = occ.addRectangle(0, 0, 0, L, H)
-        plies, y = [], y0
-        for p in case.fin.layers:
-            plies.append(occ.addRectangle(x0, y, 0, p.length, p.thickness))
-            y += p.thickness
-        _, outmap = occ.fragment([(2, pool)], [(2, s) for s in plies])
-        occ.synchronize()
-        ply_surfs = [[t for d, t in outmap[1 + i] if d == 2] for i in range(len(plies))]
-        fin_set = {t for s in ply_surfs for t in s}
-        water = [t for d, t in gmsh.model.getEntities(2) if t not in fin_set]
+    with _gmsh_session() as gmsh:
+        try:
+            _build_model(gmsh, case, path)
+        except Exception as exc:  # gmsh raises bare Exceptions with its last error
+            raise MeshError(f"gmsh could not mesh the case: {exc}") from None
 
-        def boundary(surfs):
-            return {abs(t) for d, t in gmsh.model.getBoundary([(2, s) for s in surfs], combined=False,
-                                                                  oriented=False)}
 
-        fin_curves, water_curves = boundary(fin_set), boundary(water)
-        wetted = sorted(fin_curves & water_curves)
-        tol = 1e-6 * max(L, H)  # OCC pads bounding boxes by its tolerance
-        clamp, sides = [], {s: [] for s in SIDES}
-        for c in sorted(fin_curves | water_curves):
-            xmin, ymin, _, xmax, ymax, _ = gmsh.model.getBoundingBox(1, c)
-            if c in fin_curves and abs(xmin - x0) < tol and abs(xmax - x0) < tol:
-                clamp.append(c)
-            if abs(ymax) < tol:
-                sides["bottom"].append(c)
-            elif abs(ymin - H) < tol:
-                sides["top"].append(c)
-            elif abs(xmax) < tol:
-                sides["left"].append(c)
-            elif abs(xmin - L) < tol:
-                sides["right"].append(c)
+def _build_model(gmsh, case: Case, path: Path) -> None:
+    gmsh.model.add(case.name)
+    occ = gmsh.model.occ
+    L, H = case.pool.length, case.pool.depth
+    x0, y0 = case.fin.root
+    pool = occ.addRectangle(0, 0, 0, L, H)
+    plies, y = [], y0
+    for p in case.fin.layers:
+        plies.append(occ.addRectangle(x0, y, 0, p.length, p.thickness))
+        y += p.thickness
+    _, outmap = occ.fragment([(2, pool)], [(2, s) for s in plies])
+    occ.synchronize()
+    ply_surfs = [[t for d, t in outmap[1 + i] if d == 2] for i in range(len(plies))]
+    fin_set = {t for s in ply_surfs for t in s}
+    water = [t for d, t in gmsh.model.getEntities(2) if t not in fin_set]
 
-        for i, s in enumerate(ply_surfs):
-            gmsh.model.addPhysicalGroup(2, s, name=f"ply{i + 1}")
-        gmsh.model.addPhysicalGroup(2, water, name="water")
-        gmsh.model.addPhysicalGroup(1, clamp, name="clamp")
-        gmsh.model.addPhysicalGroup(1, wetted, name="wetted")
-        for s in SIDES:
-            gmsh.model.addPhysicalGroup(1, sides[s], name=s)
+    def boundary(surfs):
+        return {abs(t) for d, t in gmsh.model.getBoundary([(2, s) for s in surfs], combined=False,
+                                                              oriented=False)}
 
-        # Size: fin_size inside the fin, then linear growth to far_size over `grading`.
-        ms = case.mesh
-        fld = gmsh.model.mesh.field
-        dist = fld.add("Distance")
-        fld.setNumbers(dist, "CurvesList", wetted)
-        fld.setNumber(dist, "Sampling", int(min(20000, max(20, 2 * case.fin.length / ms.fin_size))))
-        thr = fld.add("Threshold")
-        fld.setNumber(thr, "InField", dist)
-        fld.setNumber(thr, "SizeMin", ms.fin_size)
-        fld.setNumber(thr, "SizeMax", ms.far_size)
-        fld.setNumber(thr, "DistMin", 0.0)
-        fld.setNumber(thr, "DistMax", ms.grading)
-        const = fld.add("Constant")
-        fld.setNumber(const, "VIn", ms.fin_size)
-        fld.setNumber(const, "VOut", ms.far_size)
-        fld.setNumbers(const, "SurfacesList", sorted(fin_set))
-        fld.setNumber(const, "IncludeBoundary", 1)
-        mn = fld.add("Min")
-        fld.setNumbers(mn, "FieldsList", [thr, const])
-        fld.setAsBackgroundMesh(mn)
-        for opt in ("MeshSizeExtendFromBoundary", "MeshSizeFromPoints", "MeshSizeFromCurvature"):
-            gmsh.option.setNumber(f"Mesh.{opt}", 0)
-        gmsh.option.setNumber("Mesh.Algorithm", 6)
-        gmsh.option.setNumber("Mesh.RandomSeed", 1)
-        gmsh.model.mesh.generate(2)
-        gmsh.option.setNumber("Mesh.SaveAll", 0)
-        gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
-        gmsh.write(str(path))
-    except Exception as exc:  # gmsh raises bare Exceptions with its last error
-        raise MeshError(f"gmsh could not mesh the case: {exc}") from None
-    finally:
-        gmsh.finalize()
+    fin_curves, water_curves = boundary(fin_set), boundary(water)
+    wetted = sorted(fin_curves & water_curves)
+    tol = 1e-6 * max(L, H)  # OCC pads bounding boxes by its tolerance
+    clamp, sides = [], {s: [] for s in SIDES}
+    for c in sorted(fin_curves | water_curves):
+        xmin, ymin, _, xmax, ymax, _ = gmsh.model.getBoundingBox(1, c)
+        if c in fin_curves and abs(xmin - x0) < tol and abs(xmax - x0) < tol:
+            clamp.append(c)
+        if abs(ymax) < tol:
+            sides["bottom"].append(c)
+        elif abs(ymin - H) < tol:
+            sides["top"].append(c)
+        elif abs(xmax) < tol:
+            sides["left"].append(c)
+        elif abs(xmin - L) < tol:
+            sides["right"].append(c)
+
+    for i, s in enumerate(ply_surfs):
+        gmsh.model.addPhysicalGroup(2, s, name=f"ply{i + 1}")
+    gmsh.model.addPhysicalGroup(2, water, name="water")
+    gmsh.model.addPhysicalGroup(1, clamp, name="clamp")
+    gmsh.model.addPhysicalGroup(1, wetted, name="wetted")
+    for s in SIDES:
+        gmsh.model.addPhysicalGroup(1, sides[s], name=s)
+
+    # Size: fin_size inside the fin, then linear growth to far_size over `grading`.
+    ms = case.mesh
+    fld = gmsh.model.mesh.field
+    dist = fld.add("Distance")
+    fld.setNumbers(dist, "CurvesList", wetted)
+    fld.setNumber(dist, "Sampling", int(min(20000, max(20, 2 * case.fin.length / ms.fin_size))))
+    thr = fld.add("Threshold")
+    fld.setNumber(thr, "InField", dist)
+    fld.setNumber(thr, "SizeMin", ms.fin_size)
+    fld.setNumber(thr, "SizeMax", ms.far_size)
+    fld.setNumber(thr, "DistMin", 0.0)
+    fld.setNumber(thr, "DistMax", ms.grading)
+    const = fld.add("Constant")
+    fld.setNumber(const, "VIn", ms.fin_size)
+    fld.setNumber(const, "VOut", ms.far_size)
+    fld.setNumbers(const, "SurfacesList", sorted(fin_set))
+    fld.setNumber(const, "IncludeBoundary", 1)
+    mn = fld.add("Min")
+    fld.setNumbers(mn, "FieldsList", [thr, const])
+    fld.setAsBackgroundMesh(mn)
+    for opt in ("MeshSizeExtendFromBoundary", "MeshSizeFromPoints", "MeshSizeFromCurvature"):
+        gmsh.option.setNumber(f"Mesh.{opt}", 0)
+    gmsh.option.setNumber("Mesh.Algorithm", 6)
+    gmsh.option.setNumber("Mesh.RandomSeed", 1)
+    gmsh.model.mesh.generate(2)
+    gmsh.option.setNumber("Mesh.SaveAll", 0)
+    gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
+    gmsh.write(str(path))
 
 
 def read_msh(path: str | Path) -> Mesh:
     """Read a mesh written by `_build` (physical groups by name)."""
-    gmsh = _gmsh_session()
-    try:
-        gmsh.open(str(path))
-        tags, xyz, _ = gmsh.model.mesh.getNodes()
-        order = np.argsort(tags)
-        tags = tags[order]
-        points = xyz.reshape(-1, 3)[order, :2].copy()
+    with _gmsh_session() as gmsh:
+        try:
+            return _read_model(gmsh, path)
+        except MeshError:
+            raise
+        except Exception as exc:
+            raise MeshError(f"cannot read mesh {path}: {exc}") from None
 
-        def index(node_tags):
-            return np.searchsorted(tags, node_tags)
 
-        groups = {gmsh.model.getPhysicalName(d, t): (d, t) for d, t in gmsh.model.getPhysicalGroups()}
-        tris, region = [], []
-        n_plies = sum(1 for k in groups if k.startswith("ply"))
-        for r, name in enumerate(["water"] + [f"ply{i}" for i in range(1, n_plies + 1)]):
-            d, g = groups[name]
-            for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):
-                etypes, _, enodes = gmsh.model.mesh.getElements(2, ent)
-                for et, en in zip(etypes, enodes):
-                    if et != 2:
-                        raise MeshError(f"{path}: unexpected element type {et}")
-                    tri = index(en).reshape(-1, 3)
-                    tris.append(tri)
-                    region.append(np.full(len(tri), r))
-        edges = {}
-        for name in ["clamp", "wetted", *SIDES]:
-            d, g = groups[name]
-            segs = []
-            for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):
-                etypes, _, enodes = gmsh.model.mesh.getElements(1, ent)
-                for et, en in zip(etypes, enodes):
-                    segs.append(index(en).reshape(-1, 2))
-            edges[name] = np.concatenate(segs) if segs else np.zeros((0, 2), int)
-    except MeshError:
-        raise
-    except Exception as exc:
-        raise MeshError(f"cannot read mesh {path}: {exc}") from None
-    finally:
-        gmsh.finalize()
+def _read_model(gmsh, path) -> Mesh:
+    gmsh.open(str(path))
+    tags, xyz, _ = gmsh.model.mesh.getNodes()
+    order = np.argsort(tags)
+    tags = tags[order]
+    points = xyz.reshape(-1, 3)[order, :2].copy()
+
+    def index(node_tags):
+        return np.searchsorted(tags, node_tags)
+
+    groups = {gmsh.model.getPhysicalName(d, t): (d, t) for d, t in gmsh.model.getPhysicalGroups()}
+    tris, region = [], []
+    n_plies = sum(1 for k in groups if k.startswith("ply"))
+    for r, name in enumerate(["water"] + [f"ply{i}" for i in range(1, n_plies + 1)]):
+        d, g = groups[name]
+        for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):
+            etypes, _, enodes = gmsh.model.mesh.getElements(2, ent)
+            for et, en in zip(etypes, enodes):
+                if et != 2:
+                    raise MeshError(f"{path}: unexpected element type {et}")
+                tri = index(en).reshape(-1, 3)
+                tris.append(tri)
+                region.append(np.full(len(tri), r))
+    edges = {}
+    for name in ["clamp", "wetted", *SIDES]:
+        d, g = groups[name]
+        segs = []
+        for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):
+            etypes, _, enodes = gmsh.model.mesh.getElements(1, ent)
+            for et, en in zip(etypes, enodes):
+                segs.append(index(en).reshape(-1, 2))
+        edges[name] = np.concatenate(segs) if segs else np.zeros((0, 2), int)
 
     triangles = np.concatenate(tris).astype(np.int64)
     region = np.concatenate(region).astype(np.int64)
