@@ -175,12 +175,19 @@ def quasi_static_state(sys_: System, ops: CoupledOperators, motion: Motion, t0: 
     return static(motion.load_coefficients(t0)), static(motion.load_coefficient_rates(t0))
 
 
-def initial_acceleration(ops: CoupledOperators, x, v, f):
-    """a0 from M_g a0 = f - K_g x0 - C_g v0."""
+def initial_acceleration(sys_: System, ops: CoupledOperators, x, v, f):
+    """a0 from M_g a0 = f - K_g x0 - C_g v0.
+
+    M_g = [M 0; -r C^T, r s Q] is block lower triangular: M a_u = rhs_u, then
+    r s Q a_q = rhs_q + r C^T a_u (two symmetric factorisations, no unsymmetric one).
+    """
     rhs = f - ops.K @ x
     if ops.C is not None:
         rhs -= ops.C @ v
-    return factorize(ops.M).solve(rhs)
+    nu, sc = ops.n_u, ops.scaling
+    a_u = factorize(sys_.M).solve(rhs[:nu])
+    a_q = factorize(sys_.Q).solve((rhs[nu:] + sc.r * (sys_.C.T @ a_u)) / (sc.r * sc.s))
+    return np.concatenate([a_u, a_q])
 
 
 def cycle_summary(time_: np.ndarray, series: dict, frequency: float) -> dict:
@@ -231,7 +238,7 @@ def run(sys_: System, duration: float | None = None, time_step: float | None = N
     else:
         n = ops.K.shape[0]
         x, v = np.zeros(n), np.zeros(n)
-    a = initial_acceleration(ops, x, v, ops.load(sys_, motion.load_coefficients(0.0)))
+    a = initial_acceleration(sys_, ops, x, v, ops.load(sys_, motion.load_coefficients(0.0)))
     tm["setup"] = time.perf_counter() - t0
 
     nu, s = sys_.n_u, ops.scaling.s

@@ -49,8 +49,16 @@ def _start_vector(n: int) -> np.ndarray:
 
 
 def factorize(A: sp.spmatrix):
-    """Sparse LU of A (SuperLU, COLAMD ordering)."""
-    return sla.splu(A.tocsc(), permc_spec="COLAMD")
+    """Sparse LU of a structurally symmetric A (SuperLU).
+
+    Every matrix factorised here (K, H, the shifted coupled pencil, the step matrices) has a
+    symmetric pattern, so the minimum-degree ordering of A^T + A with SuperLU's symmetric mode
+    (diagonal pivots preferred, threshold 0.01) fits: on the default 5-ply case it halves the
+    fill of COLAMD with partial pivoting, factorises in 0.72 s against 1.36 s and solves in
+    0.024 s against 0.039 s, with eigenvalues moving by 1e-7 relative (bench/RESULTS.md).
+    """
+    return sla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.01,
+                    options={"SymmetricMode": True})
 
 
 def _fix_sign(u: np.ndarray) -> np.ndarray:
@@ -162,7 +170,7 @@ def solve_water(sys_: System, k: int, shift_hz: float = -0.5) -> ModalResult:
     op = sla.LinearOperator((n, n), matvec=lambda x: lu.solve(B @ x), dtype=float)
     try:
         nu, X = sla.eigs(op, k=k, which="LM", v0=_start_vector(n), tol=1e-12,
-                         ncv=min(n - 1, max(2 * k + 1, 20)))
+                         ncv=min(n - 1, max(2 * k + 4, 20)))
     except sla.ArpackNoConvergence as exc:
         raise SolverError(f"water eigen-solve did not converge ({len(exc.eigenvalues)} of {k} modes)") from None
     lam = sigma + 1.0 / nu

@@ -111,26 +111,26 @@ def assemble(case: Case, mesh: Mesh, water: bool = True, stiffness_factor: float
     ply_of = mesh.region[fin_mask]
     u_nodes, tri6, verts, vedges = p2_nodes(mesh.points, ftri)
 
-    Ds, rhos = ply_matrices(case)
-    K = asm.elasticity_stiffness(u_nodes, tri6, stiffness_factor * Ds[ply_of - 1])
-    Mfull = asm.vector_mass(u_nodes, tri6, rhos[ply_of - 1])
-
     x_root = case.fin.root[0]
     tol = 1e-6 * case.fin.length
     fixed_nodes = np.flatnonzero(np.abs(u_nodes[:, 0] - x_root) < tol) if clamp else np.zeros(0, int)
     fixed = np.zeros(2 * len(u_nodes), bool)
     fixed[2 * fixed_nodes] = fixed[2 * fixed_nodes + 1] = True
     u_free = np.flatnonzero(~fixed)
+    u_map = asm.reduced_numbering(len(fixed), u_free)
 
-    fields = field_values(u_nodes, case.fin.pivot).reshape(4, -1)   # interleaved per node
-    fs_basis = (Mfull @ fields.T).T[:, u_free]
+    Ds, rhos = ply_matrices(case)
+    K = asm.elasticity_stiffness(u_nodes, tri6, stiffness_factor * Ds[ply_of - 1], u_map)
+    # f_s = int rho F . v for the four linear fields (exact: they lie in the P2 space).
+    fs_basis = asm.p2_mass_times_field(u_nodes, tri6, rhos[ply_of - 1],
+                                       field_values(u_nodes, case.fin.pivot))[:, u_free]
+    M = asm.vector_mass(u_nodes, tri6, rhos[ply_of - 1], u_map)
 
     x_tip = case.fin.root[0] + case.fin.length
     y_tip = case.fin.root[1] + case.fin.layers[0].thickness / 2
     tip = int(np.argmin(np.hypot(u_nodes[:, 0] - x_tip, u_nodes[:, 1] - y_tip)))
 
-    sys_ = System(case, mesh, u_nodes, tri6, ply_of, u_free,
-                  K[u_free][:, u_free].tocsr(), Mfull[u_free][:, u_free].tocsr(), fs_basis, tip)
+    sys_ = System(case, mesh, u_nodes, tri6, ply_of, u_free, K, M, fs_basis, tip)
     if water:
         _assemble_water(sys_, verts, vedges)
     return sys_
@@ -156,9 +156,6 @@ def _assemble_water(s: System, verts: np.ndarray, vedges: np.ndarray) -> None:
     to_p = -np.ones(len(mesh.points), np.int64)
     to_p[p_vertices] = np.arange(npn)
 
-    H = asm.p1_laplace(p_points, wtri, 1.0 / rho0)
-    Q = asm.p1_mass(p_points, wtri, 1.0 / (rho0 * c0 ** 2))
-
     # Dirichlet (free sides) and absorbing sides.
     sides = case.pool.boundaries
     dirichlet = np.zeros(npn, bool)
@@ -170,10 +167,13 @@ def _assemble_water(s: System, verts: np.ndarray, vedges: np.ndarray) -> None:
         elif kind == "absorbing":
             absorbing.append(segs)
     p_free = np.flatnonzero(~dirichlet)
+    p_map = asm.reduced_numbering(npn, p_free)
+    geo = asm.p1_gradients(p_points, wtri)
+    H = asm.p1_laplace(p_points, wtri, 1.0 / rho0, p_map, geo)
+    Q = asm.p1_mass(p_points, wtri, 1.0 / (rho0 * c0 ** 2), p_map, geo)
     B = None
     if absorbing:
-        B = asm.p1_edge_mass(p_points, np.concatenate(absorbing), 1.0 / (rho0 * c0))
-        B = B[p_free][:, p_free].tocsr()
+        B = asm.p1_edge_mass(p_points, np.concatenate(absorbing), 1.0 / (rho0 * c0), p_map)
 
     # Interface: wetted edges as fin nodes (a, b, mid) and pressure nodes (a, b).
     n = len(mesh.points)
@@ -198,16 +198,13 @@ def _assemble_water(s: System, verts: np.ndarray, vedges: np.ndarray) -> None:
     mid = len(verts) + np.searchsorted(ekeys, lo * len(verts) + hi)
     edges_u = np.stack([ua, ub, mid], 1)
     edges_p = to_p[wet]
-    C = asm.interface_coupling(s.u_nodes, p_points, edges_u, edges_p, nrm)
+    u_map = asm.reduced_numbering(2 * len(s.u_nodes), s.u_free)
+    C = asm.interface_coupling(s.u_nodes, p_points, edges_u, edges_p, nrm, u_map, p_map)
 
-    fields = lambda xy, k: field_values(xy, case.fin.pivot)[k]  # noqa: E731
-    fp_basis = np.stack([asm.p1_grad_dot_field(p_points, wtri, lambda xy, k=k: fields(xy, k))
-                         for k in range(4)])
+    centroids = p_points[wtri].mean(axis=1)
+    fp_basis = asm.p1_grad_dot_field(p_points, wtri, field_values(centroids, case.fin.pivot), geo)
 
     s.p_vertices, s.p_free = p_vertices, p_free
-    s.H = H[p_free][:, p_free].tocsr()
-    s.Q = Q[p_free][:, p_free].tocsr()
-    s.B = B
-    s.C = C[s.u_free][:, p_free].tocsr()
+    s.H, s.Q, s.B, s.C = H, Q, B, C
     s.fp_basis = fp_basis[:, p_free]
     s.force_rows = asm.edge_pressure_loads(p_points, edges_p, nrm, case.fin.pivot)[:, p_free]

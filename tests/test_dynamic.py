@@ -127,10 +127,11 @@ def test_quasi_static_start_is_in_equilibrium_and_rest_is_not():
     f0 = ops.load(s, motion.load_coefficients(0.0))
     res = ops.K @ x0 - f0
     assert np.linalg.norm(res) < 1e-9 * np.linalg.norm(f0)
-    a0 = dyn.initial_acceleration(ops, x0, v0, f0)
+    a0 = dyn.initial_acceleration(s, ops, x0, v0, f0)
     assert np.linalg.norm(ops.M @ a0) < 1e-9 * np.linalg.norm(f0)
     # From rest the same load gives a large initial acceleration of the water.
-    a_rest = dyn.initial_acceleration(ops, 0 * x0, 0 * v0, f0)
+    a_rest = dyn.initial_acceleration(s, ops, 0 * x0, 0 * v0, f0)
+    np.testing.assert_allclose(ops.M @ a_rest, f0, atol=1e-9 * np.linalg.norm(f0))
     assert np.linalg.norm(ops.M @ a_rest) > 1e-2 * np.linalg.norm(f0)
 
 

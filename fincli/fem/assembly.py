@@ -9,16 +9,39 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from .elements import affine_jacobians, gauss_line, p2_edge_shape, p2_shape, triangle_rule
+from .elements import affine_jacobians, gauss_line, inverse_2x2, p2_edge_shape, p2_shape, triangle_rule
 
 
-def _scatter(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, shape) -> sp.csr_matrix:
-    return sp.coo_matrix((vals.ravel(), (rows.ravel(), cols.ravel())), shape=shape).tocsr()
+def reduced_numbering(n: int, free: np.ndarray | None) -> np.ndarray | None:
+    """Map full dof -> reduced dof (-1 for a constrained dof), or None for 'all free'."""
+    if free is None:
+        return None
+    m = -np.ones(n, np.int64)
+    m[free] = np.arange(len(free))
+    return m
 
 
-def _element_pairs(dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    n = dofs.shape[1]
-    return np.repeat(dofs, n, axis=1).reshape(-1, n, n), np.tile(dofs, (1, n)).reshape(-1, n, n)
+def _mapped(dofs: np.ndarray, dof_map: np.ndarray | None, n: int) -> tuple[np.ndarray, int]:
+    """Element dofs in the reduced numbering, constrained ones sent to one dummy index."""
+    if dof_map is None:
+        return dofs, n
+    nr = int(dof_map.max()) + 1
+    m = np.where(dof_map < 0, nr, dof_map)
+    return m[dofs], nr
+
+
+def _scatter(vals, rdofs, cdofs, shape, rmap=None, cmap=None) -> sp.csr_matrix:
+    """Sum element matrices vals (ne, a, b) with row dofs rdofs (ne, a), column dofs
+    cdofs (ne, b) into CSR. With rmap/cmap (`reduced_numbering`) the dofs are renumbered per
+    element and the constrained ones collected in a dummy last row/column that a slice drops,
+    which is far cheaper than slicing rows and columns out of the assembled matrix."""
+    r, nr = _mapped(rdofs, rmap, shape[0])
+    c, nc = _mapped(cdofs, cmap, shape[1])
+    idx = np.int32 if max(nr, nc) < 2 ** 31 - 1 else np.int64
+    rows = np.broadcast_to(r.astype(idx)[:, :, None], vals.shape).ravel()
+    cols = np.broadcast_to(c.astype(idx)[:, None, :], vals.shape).ravel()
+    A = sp.coo_matrix((vals.ravel(), (rows, cols)), shape=(nr + (rmap is not None), nc + (cmap is not None))).tocsr()
+    return A[:nr, :nc] if (rmap is not None or cmap is not None) else A
 
 
 def vector_dofs(tri6: np.ndarray) -> np.ndarray:
@@ -31,7 +54,7 @@ def p2_gradients(nodes, tri6, degree):
     xi, w = triangle_rule(degree)
     N, dN = p2_shape(xi)
     J, det = affine_jacobians(nodes, tri6[:, :3])
-    Jinv = np.linalg.inv(J)                       # (ne, 2, 2): dxi_i/dx_j
+    Jinv = inverse_2x2(J, det)                    # (ne, 2, 2): dxi_i/dx_j
     G = np.einsum("qkr,erj->eqkj", dN, Jinv)     # dN_k/dx_j
     return G, w[None, :] * np.abs(det)[:, None], N
 
@@ -47,86 +70,97 @@ def strain_matrices(G: np.ndarray) -> np.ndarray:
     return B
 
 
-def elasticity_stiffness(nodes, tri6, D) -> sp.csr_matrix:
-    """K = int eps(v)^T D eps(u) dx, P2 vector; D (ne, 3, 3) per element. Exact (degree 2)."""
+def elasticity_stiffness(nodes, tri6, D, dof_map=None) -> sp.csr_matrix:
+    """K = int eps(v)^T D eps(u) dx, P2 vector; D (ne, 3, 3) per element. Exact (degree 2).
+
+    dof_map: optional full -> reduced dof numbering (`reduced_numbering`)."""
     G, wdet, _ = p2_gradients(nodes, tri6, 2)
-    B = strain_matrices(G)
-    Ke = np.einsum("eq,eqai,eab,eqbj->eij", wdet, B, D, B, optimize=True)
+    B = strain_matrices(G)                                    # (ne, q, 3, 12)
+    DB = np.matmul(D[:, None], B)                             # (ne, q, 3, 12)
+    Ke = np.matmul((wdet[:, :, None, None] * B).transpose(0, 1, 3, 2), DB).sum(axis=1)
     dofs = vector_dofs(tri6)
-    r, c = _element_pairs(dofs)
     n = 2 * len(nodes)
-    return _scatter(r, c, Ke, (n, n))
+    return _scatter(Ke, dofs, dofs, (n, n), dof_map, dof_map)
 
 
-def p2_scalar_mass(nodes, tri6, rho) -> sp.csr_matrix:
-    """int rho phi psi dx over P2 scalar functions, rho (ne,) per element. Exact (degree 4)."""
+def _p2_mass_elements(nodes, tri6, rho) -> np.ndarray:
+    """(ne, 6, 6) element matrices of int rho phi psi dx, P2 scalar. Exact (degree 4)."""
     xi, w = triangle_rule(4)
     N, _ = p2_shape(xi)
     _, det = affine_jacobians(nodes, tri6[:, :3])
     Me0 = np.einsum("q,qi,qj->ij", w, N, N)
-    Me = (rho * np.abs(det))[:, None, None] * Me0[None]
-    r, c = _element_pairs(tri6)
-    return _scatter(r, c, Me, (len(nodes), len(nodes)))
+    return (rho * np.abs(det))[:, None, None] * Me0[None]
 
 
-def vector_mass(nodes, tri6, rho) -> sp.csr_matrix:
-    """M = int rho v . u dx, P2 vector (the scalar mass on each component)."""
-    Ms = p2_scalar_mass(nodes, tri6, rho).tocoo()
-    n = len(nodes)
-    rows = np.concatenate([2 * Ms.row, 2 * Ms.row + 1])
-    cols = np.concatenate([2 * Ms.col, 2 * Ms.col + 1])
-    return sp.coo_matrix((np.concatenate([Ms.data, Ms.data]), (rows, cols)), shape=(2 * n, 2 * n)).tocsr()
+def p2_scalar_mass(nodes, tri6, rho) -> sp.csr_matrix:
+    """int rho phi psi dx over P2 scalar functions, rho (ne,) per element."""
+    return _scatter(_p2_mass_elements(nodes, tri6, rho), tri6, tri6, (len(nodes), len(nodes)))
+
+
+def vector_mass(nodes, tri6, rho, dof_map=None) -> sp.csr_matrix:
+    """M = int rho v . u dx, P2 vector: the scalar mass on each component (dof 2 k + c)."""
+    Me = _p2_mass_elements(nodes, tri6, rho)
+    dofs = np.concatenate([2 * tri6, 2 * tri6 + 1])          # x components, then y components
+    n = 2 * len(nodes)
+    return _scatter(np.concatenate([Me, Me]), dofs, dofs, (n, n), dof_map, dof_map)
 
 
 def p1_gradients(points, tri):
     """Constant P1 gradients (ne, 3, 2) and element areas (ne,)."""
     J, det = affine_jacobians(points, tri)
-    Jinv = np.linalg.inv(J)
+    Jinv = inverse_2x2(J, det)
     dref = np.array([[-1.0, -1.0], [1.0, 0.0], [0.0, 1.0]])
     return np.einsum("kr,erj->ekj", dref, Jinv), 0.5 * np.abs(det)
 
 
-def p1_laplace(points, tri, coef) -> sp.csr_matrix:
-    """int coef grad phi . grad psi dx, P1, coef scalar."""
-    g, area = p1_gradients(points, tri)
+def p1_laplace(points, tri, coef, dof_map=None, geo=None) -> sp.csr_matrix:
+    """int coef grad phi . grad psi dx, P1, coef scalar; geo = p1_gradients(points, tri)."""
+    g, area = geo or p1_gradients(points, tri)
     Ke = coef * area[:, None, None] * np.einsum("eid,ejd->eij", g, g)
-    r, c = _element_pairs(tri)
-    return _scatter(r, c, Ke, (len(points), len(points)))
+    return _scatter(Ke, tri, tri, (len(points), len(points)), dof_map, dof_map)
 
 
-def p1_mass(points, tri, coef) -> sp.csr_matrix:
+def p1_mass(points, tri, coef, dof_map=None, geo=None) -> sp.csr_matrix:
     """int coef phi psi dx, P1: area/12 (1 + delta_ij)."""
-    _, area = p1_gradients(points, tri)
+    _, area = geo or p1_gradients(points, tri)
     Me0 = (np.ones((3, 3)) + np.eye(3)) / 12.0
     Me = coef * area[:, None, None] * Me0[None]
-    r, c = _element_pairs(tri)
-    return _scatter(r, c, Me, (len(points), len(points)))
+    return _scatter(Me, tri, tri, (len(points), len(points)), dof_map, dof_map)
 
 
-def p1_edge_mass(points, segs, coef) -> sp.csr_matrix:
+def p1_edge_mass(points, segs, coef, dof_map=None) -> sp.csr_matrix:
     """int_edges coef phi psi ds, P1 trace on segments (k, 2): length/6 (1 + delta_ij)."""
-    n = len(points)
-    if len(segs) == 0:
-        return sp.csr_matrix((n, n))
     length = np.linalg.norm(points[segs[:, 1]] - points[segs[:, 0]], axis=1)
     Me = coef * length[:, None, None] * ((np.ones((2, 2)) + np.eye(2)) / 6.0)[None]
-    r, c = _element_pairs(segs)
-    return _scatter(r, c, Me, (n, n))
+    return _scatter(Me, segs, segs, (len(points), len(points)), dof_map, dof_map)
 
 
-def p1_grad_dot_field(points, tri, fields) -> np.ndarray:
-    """int F . grad psi dx for linear fields F; `fields` maps centroids (ne, 2) -> F (ne, 2).
+def p1_grad_dot_field(points, tri, F_centroid, geo=None) -> np.ndarray:
+    """int F . grad psi dx for linear fields F, given F at the element centroids:
+    F_centroid (..., ne, 2) -> (..., n).
 
     Exact: grad psi is constant and a linear F integrates to area * F(centroid).
     """
-    g, area = p1_gradients(points, tri)
-    cen = points[tri].mean(axis=1)
-    F = fields(cen)
-    vals = area[:, None] * np.einsum("ekd,ed->ek", g, F)
-    return np.bincount(tri.ravel(), vals.ravel(), minlength=len(points))
+    g, area = geo or p1_gradients(points, tri)
+    vals = area[:, None] * np.einsum("ekd,...ed->...ek", g, F_centroid)
+    vals = vals.reshape(-1, vals.shape[-2] * 3)
+    out = np.stack([np.bincount(tri.ravel(), v, minlength=len(points)) for v in vals])
+    return out.reshape(F_centroid.shape[:-2] + (len(points),))
 
 
-def interface_coupling(u_nodes, p_points, edges_u, edges_p, normals) -> sp.csr_matrix:
+def p2_mass_times_field(nodes, tri6, rho, F_nodal) -> np.ndarray:
+    """int rho F . v dx for a P2 vector field given at the nodes: F_nodal (..., nn, 2) ->
+    (..., 2 nn) interleaved. Exact for any F in the P2 space (a linear F included)."""
+    Me = _p2_mass_elements(nodes, tri6, rho)                 # (ne, 6, 6)
+    Fe = F_nodal[..., tri6, :]                               # (..., ne, 6, 2)
+    fe = np.einsum("eij,...ejc->...eic", Me, Fe)             # (..., ne, 6, 2)
+    dofs = vector_dofs(tri6).ravel()
+    flat = fe.reshape(-1, fe.shape[-3] * 12)
+    out = np.stack([np.bincount(dofs, v, minlength=2 * len(nodes)) for v in flat])
+    return out.reshape(F_nodal.shape[:-2] + (2 * len(nodes),))
+
+
+def interface_coupling(u_nodes, p_points, edges_u, edges_p, normals, u_map=None, p_map=None) -> sp.csr_matrix:
     """C = int_Gamma (N . n) psi ds: P2 displacement trace against P1 pressure trace.
 
     edges_u (k, 3): the fin nodes (a, b, midpoint) of each interface edge; edges_p (k, 2):
@@ -139,10 +173,8 @@ def interface_coupling(u_nodes, p_points, edges_u, edges_p, normals) -> sp.csr_m
     length = np.linalg.norm(u_nodes[edges_u[:, 1]] - u_nodes[edges_u[:, 0]], axis=1)
     I = np.einsum("q,qi,qj->ij", w, Nu, Np)   # (3, 2) per unit length
     vals = length[:, None, None, None] * I[None, :, None, :] * normals[:, None, :, None]  # (k,3,2c,2)
-    rows = (2 * edges_u[:, :, None, None] + np.arange(2)[None, None, :, None])
-    rows = np.broadcast_to(rows, vals.shape)
-    cols = np.broadcast_to(edges_p[:, None, None, :], vals.shape)
-    return _scatter(rows, cols, vals, (2 * len(u_nodes), len(p_points)))
+    rdofs = (2 * edges_u[:, :, None] + np.arange(2)[None, None, :]).reshape(-1, 6)
+    return _scatter(vals.reshape(-1, 6, 2), rdofs, edges_p, (2 * len(u_nodes), len(p_points)), u_map, p_map)
 
 
 def edge_pressure_loads(p_points, edges_p, normals, pivot) -> np.ndarray:

@@ -66,6 +66,14 @@ def affine_jacobians(points: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, n
     return J, det
 
 
+def inverse_2x2(J: np.ndarray, det: np.ndarray) -> np.ndarray:
+    """Inverses of a stack of 2x2 matrices (closed form, much faster than a batched inv)."""
+    inv = np.empty_like(J)
+    inv[:, 0, 0], inv[:, 1, 1] = J[:, 1, 1] / det, J[:, 0, 0] / det
+    inv[:, 0, 1], inv[:, 1, 0] = -J[:, 0, 1] / det, -J[:, 1, 0] / det
+    return inv
+
+
 def p2_nodes(points: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Add edge-midpoint nodes to straight-sided triangles.
 
@@ -78,9 +86,10 @@ def p2_nodes(points: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, np.ndarra
     t = inv.reshape(tri.shape)
     e = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
     e.sort(axis=1)
-    edges, einv = np.unique(e, axis=0, return_inverse=True)
-    einv = einv.ravel().reshape(3, -1).T
     nv = len(verts)
+    keys, einv = np.unique(e[:, 0] * nv + e[:, 1], return_inverse=True)
+    edges = np.stack([keys // nv, keys % nv], axis=1)
+    einv = einv.ravel().reshape(3, -1).T
     nodes = np.concatenate([points[verts], 0.5 * (points[verts][edges[:, 0]] + points[verts][edges[:, 1]])])
     tri6 = np.concatenate([t, nv + einv], axis=1)
     return nodes, tri6, verts, edges
