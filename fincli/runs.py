@@ -12,7 +12,7 @@ from pathlib import Path
 
 from . import dynamic as dyn
 from . import modal
-from .config import Case
+from .config import Case, ConfigError
 from .geometry import get_mesh
 from .results import ResultWriter
 from .system import System, assemble
@@ -52,6 +52,9 @@ def run_modal(case: Case, media: tuple[str, ...], modes: int, output: str | Path
     needs_water = any(m != "vacuum" for m in media)
     say("meshing and assembling")
     prep = prepare(case, mesh_dir, water=needs_water)
+    if modes > prep.system.n_u - 2:
+        raise ConfigError(case.source, "modal.modes", f"{modes} modes asked for, but this mesh has only "
+                                                      f"{prep.system.n_u} fin dofs")
     results = {}
     for medium in media:
         say(f"solving {medium}")

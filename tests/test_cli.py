@@ -133,3 +133,44 @@ def test_shipped_config_smoke_runs(tmp_path, config):
         lift = f["dynamic/lift"][()]
         assert len(lift) == 6 and np.all(np.isfinite(lift))
         assert f["dynamic/lift"].attrs["units"] == "N/m"
+
+
+def test_too_many_modes_is_a_config_error(tmp_path):
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text("fin:\n  layers:\n    - {length: 0.05, angle: 0}\nmesh: {fin_size: 5.8e-3, far_size: 0.5}\n"
+                   "modal: {modes: 5000, media: [vacuum]}\n")
+    r = fin("modal", cfg, "-o", tmp_path / "t.h5", "--mesh-dir", tmp_path / "m")
+    assert r.returncode == 2 and f"{cfg}: modal.modes" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "t.h5").exists()
+
+
+def test_report_show_export_from_results(tmp_path):
+    """Two coarse cases through modal and a short dynamic, then the three read-back commands."""
+    import meshio
+
+    outs = []
+    for name in ("A-2L", "B-2L"):
+        out = tmp_path / f"{name}.h5"
+        coarse = ["--fin-size", 2.9e-3, "--far-size", 0.3, "--mesh-dir", tmp_path / "m", "-o", out]
+        assert fin("modal", ROOT / "configs" / f"{name}.yaml", *coarse).returncode == 0
+        r = fin("dynamic", ROOT / "configs" / f"{name}.yaml", "--duration", 0.3, *coarse)
+        assert r.returncode == 0, r.stderr
+        outs.append(out)
+    r = fin("show", outs[0])
+    assert r.returncode == 0 and "modal/water [Hz]" in r.stdout and "(pool)" not in r.stdout.split("\n")[2]
+    assert "lift" in r.stdout
+    r = fin("report", *outs, "-o", tmp_path / "rep")
+    assert r.returncode == 0, r.stderr
+    text = (tmp_path / "rep" / "README.md").read_text()
+    assert "Family A, vacuum (paper Table 1)" in text and "Family B, water (paper Table 4)" in text
+    assert "| A-2L | paper | 12.62 |" in text
+    assert (tmp_path / "rep" / "forces_A.png").stat().st_size > 10_000
+    r = fin("export", outs[0], "-o", tmp_path / "vtk")
+    assert r.returncode == 0, r.stderr
+    fin_vtu = meshio.read(tmp_path / "vtk" / "A-2L_water_mode01_fin.vtu")
+    water_vtu = meshio.read(tmp_path / "vtk" / "A-2L_water_mode01_water.vtu")
+    assert fin_vtu.cells[0].type == "triangle6"
+    assert fin_vtu.point_data["displacement [m]"].shape == (len(fin_vtu.points), 3)
+    with h5py.File(outs[0]) as f:
+        np.testing.assert_allclose(water_vtu.point_data["pressure [Pa]"], f["modal/water/p"][0])
+    assert (tmp_path / "vtk" / "A-2L_dynamic_fin.pvd").exists()

@@ -143,3 +143,74 @@ def test_cycle_summary():
     np.testing.assert_allclose(s["y_mean"], 1.0, rtol=1e-2)
     np.testing.assert_allclose(s["y_peak"], 2.0, rtol=1e-3)
     np.testing.assert_allclose(s["y_rms"], np.sqrt(1.5), rtol=1e-2)
+
+
+def test_rayleigh_damping_decays_a_mode_at_the_rayleigh_ratio(beam):
+    """C = alpha M + beta K: mode j decays as exp(-zeta w t), zeta = alpha/(2w) + beta w/2."""
+    s, w2, phi = beam
+    w = np.sqrt(w2[0])
+    alpha, beta = 2.0, 1e-5
+    zeta = alpha / (2 * w) + beta * w / 2
+    dt = 2 * np.pi / w / 200
+    C = (alpha * s.M + beta * s.K).tocsc()
+    integ = dyn.Integrator(s.M.tocsc(), C, s.K.tocsc(), dt, dyn.AlphaParameters.newmark())
+    x, v = phi[:, 0].copy(), np.zeros(s.n_u)
+    a = -sla.solve(s.M.toarray(), s.K @ x + C @ v)
+    zero = np.zeros_like(x)
+    n = 2000
+    for _ in range(n):
+        x, v, a = integ.step(x, v, a, zero)
+    e = energy(s, x, v) / (0.5 * w2[0])
+    assert e == pytest.approx(np.exp(-2 * zeta * w * n * dt), rel=2e-2)
+
+
+def test_absorbing_walls_damp_a_pool_mode():
+    """Start the water in the 181 Hz pool mode (no load): with rigid sides it keeps its
+    amplitude (Newmark has no numerical damping), with absorbing sides (plane-wave impedance
+    dp/dn = -p'/c0) it dies out within a few transits of the pool depth."""
+    _, s_rigid = built(((0.8, 0), (0.6, 90)), COARSE)
+    r = modal.solve_water(s_rigid, 9)
+    j = int(np.flatnonzero(r.fin_energy_fraction < 0.5)[0])          # the first pool mode
+    assert r.frequency[j] == pytest.approx(181.25, rel=5e-3)
+    amp = {}
+    for sides in ("rigid", "absorbing"):
+        extra = COARSE + (f"pool: {{boundaries: {{left: {sides}, right: {sides}, bottom: {sides}}}}}\n"
+                          if sides == "absorbing" else "")
+        _, s = built(((0.8, 0), (0.6, 90)), extra)
+        ops = dyn.coupled_operators(s)
+        x = np.concatenate([r.u[:, j], r.p[:, j] / ops.scaling.s])
+        v = np.zeros_like(x)
+        zero = np.zeros_like(x)
+        a = dyn.initial_acceleration(s, ops, x, v, zero)
+        integ = dyn.Integrator(ops.M, ops.C, ops.K, 1e-4, dyn.AlphaParameters.newmark())
+        peaks = []
+        for _ in range(300):                                             # 30 ms, ~5 periods
+            x, v, a = integ.step(x, v, a, zero)
+            peaks.append(np.abs(x[s.n_u:]).max())
+        amp[sides] = max(peaks[-55:]) / max(peaks[:55])
+    assert amp["rigid"] > 0.9
+    assert amp["absorbing"] < 0.1
+
+
+def test_absorbing_matrix_integrates_the_side_lengths():
+    # No free side, so no pressure node is removed: 1^T B 1 = (2 + 2 m) / (rho0 c0).
+    case, s = built(((0.8, 0),), COARSE + "pool: {boundaries: {top: rigid, left: absorbing, right: absorbing}}\n")
+    assert np.ones(s.n_p) @ (s.B @ np.ones(s.n_p)) == pytest.approx(4.0 / (1000.0 * 1450.0), rel=1e-9)
+
+
+def test_generalized_alpha_gives_the_rigid_fin_lift_too():
+    case, s = built(((0.8, 0), (0.6, 90)), COARSE + "dynamic: {scheme: generalized-alpha, rho_inf: 0.8, "
+                    "kinematics: {pitch_amplitude: 0}}\n", stiffness_factor=1000.0)
+    period = 1 / 0.225
+    out, _, _ = dyn.run(s, duration=period / 2, time_step=period / 200)
+    area = sum(p.length * p.thickness for p in case.fin.layers)
+    ref = 1000.0 * area * dyn.Motion.of(case.dynamic.kinematics).heave(out["time"], 2)
+    assert np.sqrt(np.mean((out["lift"] - ref) ** 2)) < 5e-3 * np.sqrt(np.mean(ref ** 2))
+
+
+def test_dynamic_run_is_deterministic():
+    _, s = built(((0.8, 0), (0.6, 90)), COARSE)
+    a, _, _ = dyn.run(s, duration=0.1)
+    b, _, _ = dyn.run(s, duration=0.1)
+    for k in ("thrust", "lift", "moment", "tip_displacement", "snap_p"):
+        np.testing.assert_array_equal(a[k], b[k])
