@@ -78,13 +78,14 @@ def _load(config: Path, overrides: dict | None = None):
     return load_case(config, overrides)
 
 
-def _mesh_overrides(fin_size, far_size) -> dict:
-    m = {}
-    if fin_size is not None:
-        m["fin_size"] = fin_size
-    if far_size is not None:
-        m["far_size"] = far_size
-    return {"mesh": m} if m else {}
+def _overrides(**sections: dict) -> dict:
+    """Config overrides from command-line options: {section: {key: value}}, None left out."""
+    out = {}
+    for section, values in sections.items():
+        given = {k: v for k, v in values.items() if v is not None}
+        if given:
+            out[section] = given
+    return out
 
 
 def _status(msg: str) -> None:
@@ -120,7 +121,7 @@ def mesh(config: Path = typer.Argument(..., help="YAML case file."), mesh_dir: s
     with guard():
         from .runs import run_mesh
 
-        case = _load(config, _mesh_overrides(fin_size, far_size))
+        case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size}))
         info = run_mesh(case, mesh_dir)
         typer.echo(f"mesh {info['path']} ({'reused' if info['reused'] else 'built'} in {info['time']:.2f} s)")
         typer.echo(f"  nodes      {info['nodes']}")
@@ -170,15 +171,9 @@ def modal_cmd(config: Path = typer.Argument(..., help="YAML case file."),
         from .config import MEDIA
         from .runs import run_modal
 
-        ov = _mesh_overrides(fin_size, far_size)
-        modal_ov = {}
-        if medium is not None:
-            modal_ov["media"] = list(MEDIA) if medium == "all" else [medium]
-        if modes is not None:
-            modal_ov["modes"] = modes
-        if modal_ov:
-            ov["modal"] = modal_ov
-        case = _load(config, ov)
+        media = None if medium is None else (list(MEDIA) if medium == "all" else [medium])
+        case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size},
+                                        modal={"media": media, "modes": modes}))
         out = output or case.output_path
         typer.echo(f"{case.name}: {len(case.fin.layers)} plies, modal analysis ({', '.join(case.media)})", err=True)
         r = run_modal(case, case.media, case.modes, out, mesh_dir, status=_status)
@@ -204,15 +199,8 @@ def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
 
         from .runs import run_dynamic
 
-        ov = _mesh_overrides(fin_size, far_size)
-        d = {}
-        if duration is not None:
-            d["duration"] = duration
-        if time_step is not None:
-            d["time_step"] = time_step
-        if d:
-            ov["dynamic"] = d
-        case = _load(config, ov)
+        case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size},
+                                        dynamic={"duration": duration, "time_step": time_step}))
         out = output or case.output_path
         dt = case.dynamic.time_step
         typer.echo(f"{case.name}: {len(case.fin.layers)} plies, {case.dynamic.duration:g} s at dt = {dt:g} s "

@@ -61,34 +61,23 @@ def export(result: str | Path, out_dir: str | Path) -> list[Path]:
                 files.append(wn.name)
             return files
 
-        for medium in f.get("modal", {}):
-            g = f["modal"][medium]
-            freq = g["frequency"][()]
+        def write_series(stem, keys, u, p):
+            """One VTU pair per entry, and a .pvd per part with `keys` as its timesteps."""
             entries = {"fin": [], "water": []}
-            for k in range(len(freq)):
-                p = g["p"][k] if "p" in g else None
-                files = write_pair(f"{name}_{medium}_mode{k + 1:02d}", g["u"][k], p)
-                entries["fin"].append((freq[k], files[0]))
-                if len(files) > 1:
-                    entries["water"].append((freq[k], files[1]))
+            for k, key in enumerate(keys):
+                files = write_pair(f"{stem}_{k + 1:05d}", u[k], None if p is None else p[k])
+                for part, fname in zip(("fin", "water"), files):
+                    entries[part].append((key, fname))
             for part, ent in entries.items():
                 if ent:
-                    pvd = out / f"{name}_{medium}_modes_{part}.pvd"
-                    _write_pvd(pvd, ent)   # "timestep" = frequency [Hz]
-                    written.append(pvd)
-        if "dynamic" in f:
-            s = f["dynamic/snapshots"]
-            t = s["time"][()]
-            entries = {"fin": [], "water": []}
-            for i in range(len(t)):
-                p = s["p"][i] if "p" in s else None
-                files = write_pair(f"{name}_dynamic_{i:05d}", s["u"][i], p)
-                entries["fin"].append((t[i], files[0]))
-                if len(files) > 1:
-                    entries["water"].append((t[i], files[1]))
-            for part, ent in entries.items():
-                if ent:
-                    pvd = out / f"{name}_dynamic_{part}.pvd"
+                    pvd = out / f"{stem}_{part}.pvd"
                     _write_pvd(pvd, ent)
                     written.append(pvd)
+
+        for medium in f.get("modal", {}):
+            g = f["modal"][medium]   # the .pvd "timestep" of a mode is its frequency [Hz]
+            write_series(f"{name}_{medium}_mode", g["frequency"][()], g["u"], g["p"] if "p" in g else None)
+        if "dynamic" in f:
+            s = f["dynamic/snapshots"]
+            write_series(f"{name}_dynamic", s["time"][()], s["u"], s["p"] if "p" in s else None)
     return written

@@ -167,8 +167,8 @@ def test_report_show_export_from_results(tmp_path):
     assert (tmp_path / "rep" / "forces_A.png").stat().st_size > 10_000
     r = fin("export", outs[0], "-o", tmp_path / "vtk")
     assert r.returncode == 0, r.stderr
-    fin_vtu = meshio.read(tmp_path / "vtk" / "A-2L_water_mode01_fin.vtu")
-    water_vtu = meshio.read(tmp_path / "vtk" / "A-2L_water_mode01_water.vtu")
+    fin_vtu = meshio.read(tmp_path / "vtk" / "A-2L_water_mode_00001_fin.vtu")
+    water_vtu = meshio.read(tmp_path / "vtk" / "A-2L_water_mode_00001_water.vtu")
     assert fin_vtu.cells[0].type == "triangle6"
     assert fin_vtu.point_data["displacement [m]"].shape == (len(fin_vtu.points), 3)
     with h5py.File(outs[0]) as f:
