@@ -183,3 +183,37 @@ def test_interrupted_dynamic_keeps_the_earlier_result(tmp_path, sig, code):
         assert f.attrs["complete"] and "modal/vacuum/frequency" in f and "dynamic" not in f
     leftovers = [p.name for p in tmp_path.rglob("*") if ".tmp" in p.name]
     assert leftovers == []
+
+
+@pytest.mark.parametrize("where, exc, code", [
+    ("fincli.runs.get_mesh", "mesh", 1),
+    ("fincli.modal.solve_vacuum", "solver", 1),
+    ("fincli.modal.solve_vacuum", "interrupt", 130),
+])
+def test_runtime_failures_are_one_line_and_write_nothing(tmp_path, monkeypatch, where, exc, code):
+    from typer.testing import CliRunner
+
+    from fincli import modal
+    from fincli.cli import app
+    from fincli.geometry import MeshError
+
+    def fail(*a, **k):
+        if exc == "mesh":
+            raise MeshError("gmsh could not mesh the case: Invalid boundary mesh")
+        if exc == "solver":
+            raise modal.SolverError("vacuum eigen-solve did not converge (3 of 8 modes)")
+        raise KeyboardInterrupt
+
+    module, name = where.rsplit(".", 1)
+    monkeypatch.setattr(module + "." + name, fail)
+    if name == "solve_vacuum":
+        monkeypatch.setitem(modal.SOLVERS, "vacuum", fail)
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("fin:\n  layers:\n    - {length: 0.3, angle: 0}\nmesh: {far_size: 0.4}\n"
+                   "modal: {modes: 2, media: [vacuum]}\n")
+    out = tmp_path / "c.h5"
+    r = CliRunner().invoke(app, ["modal", str(cfg), "-o", str(out), "--mesh-dir", str(tmp_path / "m")])
+    assert r.exit_code == code
+    lines = [l for l in r.output.splitlines() if l.startswith("error:")]
+    assert len(lines) == 1 and "Traceback" not in r.output
+    assert not out.exists() and not list(tmp_path.glob("*.tmp*"))
