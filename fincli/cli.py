@@ -61,6 +61,10 @@ def guard():
     except SolverError as e:
         _err(str(e))
         raise typer.Exit(1)
+    except OSError as e:
+        where = f"{e.filename}: " if getattr(e, "filename", None) else ""
+        _err(f"{where}{e.strerror or e} (hint: check the path and that it can be written)")
+        raise typer.Exit(1)
     except MemoryError:
         _err("out of memory (hint: a coarser mesh: raise mesh.fin_size or mesh.far_size)")
         raise typer.Exit(1)

@@ -189,6 +189,7 @@ def test_interrupted_dynamic_keeps_the_earlier_result(tmp_path, sig, code):
     ("fincli.runs.get_mesh", "mesh", 1),
     ("fincli.modal.solve_vacuum", "solver", 1),
     ("fincli.modal.solve_vacuum", "interrupt", 130),
+    ("fincli.runs.get_mesh", "oserror", 1),
 ])
 def test_runtime_failures_are_one_line_and_write_nothing(tmp_path, monkeypatch, where, exc, code):
     from typer.testing import CliRunner
@@ -200,6 +201,8 @@ def test_runtime_failures_are_one_line_and_write_nothing(tmp_path, monkeypatch, 
     def fail(*a, **k):
         if exc == "mesh":
             raise MeshError("gmsh could not mesh the case: Invalid boundary mesh")
+        if exc == "oserror":
+            raise PermissionError(13, "Permission denied", "/readonly/meshes")
         if exc == "solver":
             raise modal.SolverError("vacuum eigen-solve did not converge (3 of 8 modes)")
         raise KeyboardInterrupt
