@@ -61,12 +61,15 @@ def factorize(A: sp.spmatrix):
                     options={"SymmetricMode": True})
 
 
-def _fix_sign(u: np.ndarray) -> np.ndarray:
-    """Make the largest component of each column positive (a deterministic sign)."""
-    idx = np.argmax(np.abs(u), axis=0)
-    sgn = np.sign(u[idx, np.arange(u.shape[1])])
+def _signs(u: np.ndarray) -> np.ndarray:
+    """Per column, the sign that makes its largest component positive (a deterministic sign)."""
+    sgn = np.sign(u[np.argmax(np.abs(u), axis=0), np.arange(u.shape[1])])
     sgn[sgn == 0] = 1.0
-    return u * sgn
+    return sgn
+
+
+def _fix_sign(u: np.ndarray) -> np.ndarray:
+    return u * _signs(u)
 
 
 def _check_modes(sys_: System, k: int) -> None:
@@ -148,11 +151,12 @@ def coupled_blocks(sys_: System, sc: CoupledScaling):
     return A, B
 
 
-def solve_water(sys_: System, k: int, shift_hz: float = -0.5) -> ModalResult:
+def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
     """Lowest k modes of the coupled fin/water pencil by shift-invert Arnoldi.
 
-    OP = (A - sigma B)^-1 B with sigma = -(2 pi shift_hz)^2 (below every mode, so the
-    pencil stays regular even with all pool sides rigid); nu = 1 / (omega^2 - sigma).
+    OP = (A - sigma B)^-1 B with sigma = -(2 pi shift_hz)^2: below every mode (all omega^2
+    are positive), so A - sigma B stays regular even with all pool sides rigid, and the
+    modes nearest sigma are the lowest; nu = 1 / (omega^2 - sigma).
     """
     if not sys_.has_water:
         raise SolverError("the system was assembled without water")
@@ -163,7 +167,7 @@ def solve_water(sys_: System, k: int, shift_hz: float = -0.5) -> ModalResult:
     t0 = time.perf_counter()
     sc = CoupledScaling.of(sys_)
     A, B = coupled_blocks(sys_, sc)
-    sigma = -np.sign(shift_hz) * (TWO_PI * shift_hz) ** 2
+    sigma = -(TWO_PI * shift_hz) ** 2
     lu = factorize(A - sigma * B)
     t1 = time.perf_counter()
     n = A.shape[0]
@@ -191,7 +195,7 @@ def solve_water(sys_: System, k: int, shift_hz: float = -0.5) -> ModalResult:
     # Normalise: u^T M u + p^T H p / omega^4 = 1 (mass normalisation when p = 0).
     norm = np.einsum("ik,ik->k", u, sys_.M @ u) + np.einsum("ik,ik->k", p, sys_.H @ p) / omega2 ** 2
     u, p = u / np.sqrt(norm), p / np.sqrt(norm)
-    sgn = np.where(np.abs(u).max(axis=0) > 0, np.sign(u[np.argmax(np.abs(u), axis=0), np.arange(k)]), 1.0)
+    sgn = _signs(u)
     u, p = u * sgn, p * sgn
     t2 = time.perf_counter()
     _check_residuals("water", res)
