@@ -96,8 +96,9 @@ def test_incompressible_added_mass_agrees_with_coupled_water(wet_2ply):
     _, w, inc, _ = wet_2ply
     fin = w.frequency[w.fin_energy_fraction > 0.5][:4]
     np.testing.assert_allclose(fin, inc.frequency[:4], rtol=1e-3)
-    # Compressibility can only add to the added mass: water lies at or below the limit.
-    assert np.all(fin <= inc.frequency[:4] * (1 + 1e-9))
+    # Compressibility can only add to the added mass: water lies at or below the limit, up to
+    # the precision of the lowest mode (its f moves by 5e-7 with the shift of the solver).
+    assert np.all(fin <= inc.frequency[:4] * (1 + 1e-6))
 
 
 def test_energy_shares_add_up_to_the_kinetic_energy(wet_2ply):
@@ -105,7 +106,12 @@ def test_energy_shares_add_up_to_the_kinetic_energy(wet_2ply):
     e = modal.energies(s, w.u, w.p)
     potential = e["fin_strain"] + e["water_compression"]
     kinetic = w.omega2 * e["fin_kinetic"] + e["water_kinetic"] / w.omega2
-    np.testing.assert_allclose(potential, kinetic, rtol=1e-6)
+    # In double precision a mode's K-weighted terms are good to about eps * omega_max^2 /
+    # omega^2 at best: measured 1-2e-6 for the 0.58 Hz mode whatever the shift or ordering,
+    # falling as 1/f^2 for the next ones down to ~1e-10. The bound follows that law, with a
+    # floor of 1e-9 for the round-off of the sums themselves.
+    tol = np.maximum(5e-6 * (w.frequency[0] / w.frequency) ** 2, 1e-9)
+    assert np.all(np.abs(potential / kinetic - 1) < tol), potential / kinetic - 1
 
 
 def test_water_lowers_every_fin_mode(wet_2ply):
