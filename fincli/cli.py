@@ -8,6 +8,7 @@ exit 2; runtime failures (gmsh, a solver) exit 1 with one line; Ctrl-C exits 130
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import sys
 from pathlib import Path
@@ -74,6 +75,14 @@ def guard():
     except Terminated:
         _err("terminated; earlier results were left as they were")
         raise typer.Exit(143)
+    except typer.Exit:
+        raise
+    except Exception as e:  # a bug: one line for the user, the traceback on request
+        if os.environ.get("FIN_DEBUG"):
+            raise
+        _err(f"internal error ({type(e).__name__}: {e}); earlier results were left as they were. "
+             "Please report it; FIN_DEBUG=1 shows the traceback")
+        raise typer.Exit(1)
 
 
 def _load(config: Path, overrides: dict | None = None):
@@ -228,6 +237,9 @@ def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
 
             r = run_dynamic(case, out, mesh_dir, progress=progress, status=_status)
         typer.echo(format_dynamic_summary(case.name, r["histories"], r["summary"]))
+        warn = large_deflection_warning(r["histories"], case.fin.length)
+        if warn:
+            typer.echo(f"warning: {warn}", err=True)
         if timings:
             typer.echo("timings [s]: " + ", ".join(f"{k} {v:.4g}" for k, v in r["timings"].items()))
         typer.echo(f"wrote {out}")
@@ -284,3 +296,15 @@ def show(result: Path = typer.Argument(..., help="Result file (HDF5).")):
         from .results import describe
 
         typer.echo(describe(result))
+
+
+def large_deflection_warning(h: dict, fin_length: float, limit: float = 0.1) -> str | None:
+    """A sentence when the tip moves more than `limit` of the fin length (linear model's range)."""
+    import numpy as np
+
+    peak = float(np.abs(h["tip_displacement"][:, 1]).max())
+    if peak <= limit * fin_length:
+        return None
+    return (f"the tip deflects by {peak:.3g} m, {100 * peak / fin_length:.0f} % of the fin length: "
+            "beyond the small-displacement range of this linear model (a resonance? compare the wet "
+            "frequencies with the kinematic frequency and its double)")

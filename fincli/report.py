@@ -37,6 +37,7 @@ class Case:
             cfg = yaml.safe_load(f["config"][()].decode())
             self.n_plies = len(cfg["fin"]["layers"])
             self.angles = [p.get("angle", 0) for p in cfg["fin"]["layers"]]
+            self.fin_length = float(cfg["fin"]["layers"][0]["length"])
             self.modal = {}
             for medium in f.get("modal", {}):
                 g = f["modal"][medium]
@@ -232,15 +233,17 @@ def summary_table(cases: list[Case]) -> list[str]:
     for c in have:
         a = c.dynamic["attrs"]
         n = int(a.get("cycles", 0))
-        tip = np.abs(c.dynamic["tip_displacement"][:, 1]).max() * 1e3
+        tip_m = np.abs(c.dynamic["tip_displacement"][:, 1]).max()
+        tip = tip_m * 1e3
+        flag = " (beyond small displacements)" if tip_m > 0.1 * c.fin_length else ""
         for k in range(n):
             lines.append(f"| {c.name} | {k + 1} | " + " | ".join(
                 f"{a[f'{q}_{s}'][k]:.3g}" for q in ("thrust", "lift", "moment") for s in ("mean", "peak"))
-                + f" | {tip:.1f} |")
+                + f" | {tip:.1f}{flag} |")
         if n == 0:
             lines.append(f"| {c.name} | (< 1 cycle) | " + " | ".join(
                 f"{v:.3g}" for q in ("thrust", "lift", "moment")
-                for v in (c.dynamic[q].mean(), c.dynamic[q][np.argmax(np.abs(c.dynamic[q]))])) + f" | {tip:.1f} |")
+                for v in (c.dynamic[q].mean(), c.dynamic[q][np.argmax(np.abs(c.dynamic[q]))])) + f" | {tip:.1f}{flag} |")
     return lines
 
 
@@ -283,7 +286,10 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
         name = figure_pressure_snapshots(a5, out)
         if name:
             lines += ["## Pressure field (paper Fig. 9)", "", f"![pressure {a5.name}]({name})", ""]
-        lines += ["## Per-cycle summary", "", "Forces in N/m, moments in N m/m; peak is the value of largest magnitude.", ""]
+        lines += ["## Per-cycle summary", "", "Forces in N/m, moments in N m/m; peak is the value of largest magnitude. "
+                  "A tip deflection above 10 % of the fin length is flagged: the linear model is then outside "
+                  "its range; look for a wet frequency near the kinematic frequency or its double (the "
+                  "centrifugal term theta'^2 oscillates at twice the kinematic frequency).", ""]
         lines += summary_table(cases) + [""]
     readme = out / "README.md"
     tmp = readme.with_suffix(".md.tmp")

@@ -174,3 +174,13 @@ def test_report_show_export_from_results(tmp_path):
     with h5py.File(outs[0]) as f:
         np.testing.assert_allclose(water_vtu.point_data["pressure [Pa]"], f["modal/water/p"][0])
     assert (tmp_path / "vtk" / "A-2L_dynamic_fin.pvd").exists()
+
+
+def test_large_deflection_warning():
+    from fincli.cli import large_deflection_warning
+
+    h = {"tip_displacement": np.array([[0.0, 0.01], [0.0, -0.05]])}
+    assert large_deflection_warning(h, 0.8) is None
+    h["tip_displacement"][1, 1] = -0.6
+    msg = large_deflection_warning(h, 0.8)
+    assert "0.6 m" in msg and "75 %" in msg
