@@ -70,7 +70,7 @@ def one_level(scale: float, steps: int) -> dict:
     r["lu_fill"] = int(lu.L.nnz + lu.U.nnz)
     b = np.ones(shifted.shape[0])
     r["solve"], _ = best_of(lambda: lu.solve(b), 5)
-    del lu
+    lu = None  # free the factors before the next phase
     r["eig_vacuum"], _ = best_of(lambda: modal.solve_vacuum(s, 8), 1)
     r["eig_water"], wres = best_of(lambda: modal.solve_water(s, 8), 1)
     r["eig_incompressible"], _ = best_of(lambda: modal.solve_incompressible(s, 8), 1)
@@ -81,7 +81,7 @@ def one_level(scale: float, steps: int) -> dict:
     r["step_lu"] = integ.factor_time
     bb = np.ones(ops.K.shape[0])
     r["step_solve"], _ = best_of(lambda: integ.lu.solve(bb), 5)
-    del integ
+    integ = None
     out, _, tm = dyn.run(s, duration=steps * case.dynamic.time_step)
     r["step"] = tm["per_step"]
     r["dynamic_setup"] = tm["setup"]

@@ -52,29 +52,29 @@ def guard():
         yield
     except ConfigError as e:
         _err(str(e))
-        raise typer.Exit(2)
+        raise typer.Exit(2) from None
     except ResultError as e:
         _err(str(e))
-        raise typer.Exit(2)
+        raise typer.Exit(2) from None
     except MeshError as e:
         _err(f"{e} (hint: check the fin and pool sizes, or try another mesh.fin_size)")
-        raise typer.Exit(1)
+        raise typer.Exit(1) from None
     except SolverError as e:
         _err(str(e))
-        raise typer.Exit(1)
+        raise typer.Exit(1) from None
     except OSError as e:
         where = f"{e.filename}: " if getattr(e, "filename", None) else ""
         _err(f"{where}{e.strerror or e} (hint: check the path and that it can be written)")
-        raise typer.Exit(1)
+        raise typer.Exit(1) from None
     except MemoryError:
         _err("out of memory (hint: a coarser mesh: raise mesh.fin_size or mesh.far_size)")
-        raise typer.Exit(1)
+        raise typer.Exit(1) from None
     except KeyboardInterrupt:
         _err("interrupted; earlier results were left as they were")
-        raise typer.Exit(130)
+        raise typer.Exit(130) from None
     except Terminated:
         _err("terminated; earlier results were left as they were")
-        raise typer.Exit(143)
+        raise typer.Exit(143) from None
     except typer.Exit:
         raise
     except Exception as e:  # a bug: one line for the user, the traceback on request
@@ -82,7 +82,7 @@ def guard():
             raise
         _err(f"internal error ({type(e).__name__}: {e}); earlier results were left as they were. "
              "Please report it; FIN_DEBUG=1 shows the traceback")
-        raise typer.Exit(1)
+        raise typer.Exit(1) from None
 
 
 def _load(config: Path, overrides: dict | None = None):

@@ -270,6 +270,8 @@ def _read_model(gmsh, path) -> Mesh:
         for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):
             etypes, _, enodes = gmsh.model.mesh.getElements(1, ent)
             for et, en in zip(etypes, enodes):
+                if et != 1:
+                    raise MeshError(f"{path}: unexpected boundary element type {et}")
                 segs.append(index(en).reshape(-1, 2))
         edges[name] = np.concatenate(segs) if segs else np.zeros((0, 2), int)
 
