@@ -196,7 +196,10 @@ def cycle_summary(time_: np.ndarray, series: dict, frequency: float) -> dict:
     if frequency <= 0:
         return out
     period = 1.0 / frequency
-    n_cycles = int(np.floor(time_[-1] / period + 1e-9))
+    # A cycle counts when the run ends within half a step of its end (a duration of one period
+    # rounds to a whole number of steps).
+    half_step = 0.5 * (time_[1] - time_[0]) if len(time_) > 1 else 0.0
+    n_cycles = int(np.floor((time_[-1] + half_step) / period + 1e-9))
     out["cycles"] = n_cycles
     for name, y in series.items():
         mean, peak, rms = [], [], []

@@ -143,6 +143,10 @@ def test_cycle_summary():
     np.testing.assert_allclose(s["y_mean"], 1.0, rtol=1e-2)
     np.testing.assert_allclose(s["y_peak"], 2.0, rtol=1e-3)
     np.testing.assert_allclose(s["y_rms"], np.sqrt(1.5), rtol=1e-2)
+    # One period at 0.225 Hz in steps of 0.01 s ends at 4.44 s, 4 ms short: still one cycle.
+    t = np.arange(445) * 0.01
+    assert dyn.cycle_summary(t, {"y": np.sin(2 * np.pi * 0.225 * t)}, 0.225)["cycles"] == 1
+    assert dyn.cycle_summary(t[:440], {"y": t[:440]}, 0.225)["cycles"] == 0
 
 
 def test_rayleigh_damping_decays_a_mode_at_the_rayleigh_ratio(beam):
