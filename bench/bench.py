@@ -9,7 +9,8 @@ Each mesh level runs in a fresh process (so its peak memory is its own). Ratios:
   water eig / LU       the whole water eigen-solve (8 modes) against that LU
   step / solve         one time step against one back-substitution with the step's LU
   growth exponent      total time ~ dofs^k, fitted over the levels
-Total time per level = mesh + assembly + vacuum and water eigen-solves + the time steps.
+Total time per level = mesh + assembly + ordering + vacuum and water eigen-solves + the time
+steps (the nested-dissection ordering is computed once per system and serves every LU).
 """
 
 from __future__ import annotations
@@ -66,8 +67,11 @@ def one_level(scale: float, steps: int) -> dict:
     A, B = modal.coupled_blocks(s, sc)
     shifted = (A + (2 * np.pi * 0.5) ** 2 * B).tocsc()
     r["nnz"] = int(shifted.nnz)
-    r["lu"], lu = best_of(lambda: modal.factorize(shifted), 2)
-    r["lu_fill"] = int(lu.L.nnz + lu.U.nnz)
+    t0 = time.perf_counter()
+    order = s.order("coupled")
+    r["ordering"] = time.perf_counter() - t0
+    r["lu"], lu = best_of(lambda: modal.factorize(shifted, order), 2)
+    r["lu_fill"] = lu.fill
     b = np.ones(shifted.shape[0])
     r["solve"], _ = best_of(lambda: lu.solve(b), 5)
     lu = None  # free the factors before the next phase
@@ -77,7 +81,7 @@ def one_level(scale: float, steps: int) -> dict:
     r["f_water"] = wres.frequency.tolist()
     # Time stepping: the case's own step; the step matrix's LU and back-substitution.
     ops = dyn.coupled_operators(s)
-    integ = dyn.Integrator(ops.M, ops.C, ops.K, case.dynamic.time_step, dyn.AlphaParameters.newmark())
+    integ = dyn.Integrator(ops.M, ops.C, ops.K, case.dynamic.time_step, dyn.AlphaParameters.newmark(), order)
     r["step_lu"] = integ.factor_time
     bb = np.ones(ops.K.shape[0])
     r["step_solve"], _ = best_of(lambda: integ.lu.solve(bb), 5)
@@ -86,7 +90,8 @@ def one_level(scale: float, steps: int) -> dict:
     r["step"] = tm["per_step"]
     r["dynamic_setup"] = tm["setup"]
     r["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    r["total"] = r["mesh"] + r["assembly"] + r["eig_vacuum"] + r["eig_water"] + tm["setup"] + tm["stepping"]
+    r["total"] = (r["mesh"] + r["assembly"] + r["ordering"] + r["eig_vacuum"] + r["eig_water"]
+                  + tm["setup"] + tm["stepping"])
     return r
 
 
@@ -117,7 +122,8 @@ def main():
             ("p dofs", lambda r: f"{r['n_p']}"), ("nnz", lambda r: f"{r['nnz']}"),
             ("LU fill", lambda r: f"{r['lu_fill']}"),
             ("mesh [s]", lambda r: f"{r['mesh']:.3f}"), ("mesh reuse [s]", lambda r: f"{r['mesh_reuse']:.3f}"),
-            ("assembly [s]", lambda r: f"{r['assembly']:.3f}"), ("LU [s]", lambda r: f"{r['lu']:.3f}"),
+            ("assembly [s]", lambda r: f"{r['assembly']:.3f}"), ("ordering [s]", lambda r: f"{r['ordering']:.3f}"),
+            ("LU [s]", lambda r: f"{r['lu']:.3f}"),
             ("back-subst. [s]", lambda r: f"{r['solve']:.4f}"),
             ("eig vacuum [s]", lambda r: f"{r['eig_vacuum']:.3f}"), ("eig water [s]", lambda r: f"{r['eig_water']:.3f}"),
             ("eig water-incomp. [s]", lambda r: f"{r['eig_incompressible']:.3f}"),

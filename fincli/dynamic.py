@@ -95,7 +95,7 @@ class Integrator:
     balance at n+1-alpha: M a_{n+1-am} + C v_{n+1-af} + K x_{n+1-af} = f(t_{n+1-af}).
     """
 
-    def __init__(self, M, C, K, dt: float, par: AlphaParameters):
+    def __init__(self, M, C, K, dt: float, par: AlphaParameters, perm=None):
         self.M, self.C, self.K, self.dt, self.par = M, C, K, dt, par
         b, g = par.beta, par.gamma
         self.c1, self.c2, self.c3 = 1 / (b * dt * dt), 1 / (b * dt), 1 / (2 * b) - 1
@@ -103,7 +103,7 @@ class Integrator:
         if C is not None:
             lhs = lhs + (1 - par.alpha_f) * g * self.c1 * dt * C
         t0 = time.perf_counter()
-        self.lu = factorize(lhs)
+        self.lu = factorize(lhs, perm)
         self.factor_time = time.perf_counter() - t0
 
     def step(self, x, v, a, f):
@@ -163,7 +163,7 @@ def quasi_static_state(sys_: System, ops: CoupledOperators, motion: Motion, t0: 
 
     K_g is block upper triangular: H p = f_p first, then K u = f_s - C p.
     """
-    luK, luH = factorize(sys_.K), factorize(sys_.H)
+    luK, luH = factorize(sys_.K, sys_.order("u")), factorize(sys_.H, sys_.order("p"))
     sc = ops.scaling
 
     def static(coef):
@@ -185,8 +185,8 @@ def initial_acceleration(sys_: System, ops: CoupledOperators, x, v, f):
     if ops.C is not None:
         rhs -= ops.C @ v
     nu, sc = ops.n_u, ops.scaling
-    a_u = factorize(sys_.M).solve(rhs[:nu])
-    a_q = factorize(sys_.Q).solve((rhs[nu:] + sc.r * (sys_.C.T @ a_u)) / (sc.r * sc.s))
+    a_u = factorize(sys_.M, sys_.order("u")).solve(rhs[:nu])
+    a_q = factorize(sys_.Q, sys_.order("p")).solve((rhs[nu:] + sc.r * (sys_.C.T @ a_u)) / (sc.r * sc.s))
     return np.concatenate([a_u, a_q])
 
 
@@ -234,7 +234,7 @@ def run(sys_: System, duration: float | None = None, time_step: float | None = N
     t0 = time.perf_counter()
     ops = coupled_operators(sys_, d.damping_mass, d.damping_stiffness)
     par = AlphaParameters.newmark() if d.scheme == "newmark" else AlphaParameters.generalized_alpha(d.rho_inf)
-    integ = Integrator(ops.M, ops.C, ops.K, dt, par)
+    integ = Integrator(ops.M, ops.C, ops.K, dt, par, sys_.order("coupled"))
     tm["factorize"] = integ.factor_time
     if d.start == "quasi-static":
         x, v = quasi_static_state(sys_, ops, motion)

@@ -18,6 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
+from .fem.ordering import LU
 from .system import System
 
 RESIDUAL_LIMIT = 1e-8
@@ -48,17 +49,10 @@ def _start_vector(n: int) -> np.ndarray:
     return np.random.default_rng(12345).standard_normal(n)
 
 
-def factorize(A: sp.spmatrix):
-    """Sparse LU of a structurally symmetric A (SuperLU).
-
-    Every matrix factorised here (K, H, the shifted coupled pencil, the step matrices) has a
-    symmetric pattern, so the minimum-degree ordering of A^T + A with SuperLU's symmetric mode
-    (diagonal pivots preferred, threshold 0.01) fits: on the default 5-ply case it halves the
-    fill of COLAMD with partial pivoting, factorises in 0.72 s against 1.36 s and solves in
-    0.024 s against 0.039 s, with eigenvalues moving by 1e-7 relative (bench/RESULTS.md).
-    """
-    return sla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.01,
-                    options={"SymmetricMode": True})
+def factorize(A: sp.spmatrix, perm: np.ndarray | None = None) -> LU:
+    """Sparse LU of a structurally symmetric A: SuperLU in symmetric mode, in the order
+    `perm` (a `System.order`) or, without one, SuperLU's minimum degree on A^T + A."""
+    return LU(A, perm)
 
 
 def _signs(u: np.ndarray) -> np.ndarray:
@@ -81,7 +75,7 @@ def solve_vacuum(sys_: System, k: int) -> ModalResult:
     """Lowest k modes of K u = omega^2 M u, mass-normalised (u^T M u = 1)."""
     _check_modes(sys_, k)
     t0 = time.perf_counter()
-    lu = factorize(sys_.K)
+    lu = factorize(sys_.K, sys_.order("u"))
     t1 = time.perf_counter()
     op = sla.LinearOperator(sys_.K.shape, matvec=lu.solve, dtype=float)
     try:
@@ -168,7 +162,7 @@ def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
     sc = CoupledScaling.of(sys_)
     A, B = coupled_blocks(sys_, sc)
     sigma = -(TWO_PI * shift_hz) ** 2
-    lu = factorize(A - sigma * B)
+    lu = factorize(A - sigma * B, sys_.order("coupled"))
     t1 = time.perf_counter()
     n = A.shape[0]
     op = sla.LinearOperator((n, n), matvec=lambda x: lu.solve(B @ x), dtype=float)
@@ -233,8 +227,8 @@ def solve_incompressible(sys_: System, k: int) -> ModalResult:
         raise SolverError("water-incompressible needs a free pool side (p = 0) to fix the pressure level")
     _check_modes(sys_, k)
     t0 = time.perf_counter()
-    luK = factorize(sys_.K)
-    luH = factorize(sys_.H)
+    luK = factorize(sys_.K, sys_.order("u"))
+    luH = factorize(sys_.H, sys_.order("p"))
     t1 = time.perf_counter()
     C, CT, M = sys_.C, sys_.C.T.tocsr(), sys_.M
     n = sys_.n_u

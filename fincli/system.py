@@ -20,6 +20,7 @@ import scipy.sparse as sp
 
 from .config import Case
 from .fem import assembly as asm
+from .fem import ordering
 from .fem.elements import p2_nodes
 from .geometry import Mesh
 from .materials import plane_matrix
@@ -45,6 +46,7 @@ class System:
     C: sp.csr_matrix = field(default=None)
     fp_basis: np.ndarray = field(default=None)      # (4, np) water loads of the same fields
     force_rows: np.ndarray = field(default=None)    # (3, np): thrust-frame R_x, R_y, M_z rows
+    _orders: dict = field(default_factory=dict, repr=False)
 
     @property
     def n_u(self) -> int:
@@ -73,6 +75,23 @@ class System:
         full = np.zeros((len(self.p_vertices),) + p.shape[1:], dtype=p.dtype)
         full[self.p_free] = p
         return full if p.ndim == 1 else full.T
+
+    def order(self, which: str) -> np.ndarray:
+        """Fill-reducing dof permutation for "coupled" ([u; p] dofs), "u" or "p" matrices:
+        one nested dissection of the node graph, restricted to each block (cached)."""
+        if not self._orders:
+            nu = self.n_u
+            unode = np.unique(self.u_free // 2, return_inverse=True)[1]
+            if self.has_water:
+                pattern = sp.bmat([[self.K, self.C], [self.C.T, self.H]], format="csr")
+                nodes = np.concatenate([unode, unode.max() + 1 + np.arange(self.n_p)])
+            else:
+                pattern, nodes = self.K, unode
+            perm = ordering.nested_dissection(pattern, nodes)
+            self._orders["coupled"] = perm
+            self._orders["u"] = ordering.restrict(perm, 0, nu)
+            self._orders["p"] = ordering.restrict(perm, nu, nu + self.n_p)
+        return self._orders[which]
 
     def tip_dofs(self) -> tuple[int, int]:
         """Reduced indices of the tip's (x, y) displacement."""

@@ -1,0 +1,85 @@
+"""Fill-reducing orderings and the sparse LU that uses them.
+
+The matrices fincli factorises (K, H, the shifted fin-water pencil, the time-step matrix)
+have symmetric patterns on one mesh. One nested-dissection ordering of the mesh's node graph
+(METIS, through pymetis) serves them all: a matrix on a subset of the dofs uses the same
+ordering restricted to its dofs. SuperLU then factorises the permuted matrix in its natural
+order, in symmetric mode (diagonal pivots preferred, threshold 0.01).
+
+On the default 5-ply case the ordering costs 0.37 s and the coupled LU falls from 0.69 s
+(SuperLU's own minimum degree on A^T + A) to 0.39 s; on a mesh 4x finer 1.6 s and
+8.4 s -> 4.0 s (bench/RESULTS.md). Without an ordering `factorize` falls back to that
+minimum degree.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
+
+PIVOT_THRESHOLD = 0.01
+
+
+def nested_dissection(pattern: sp.spmatrix, node_of_dof: np.ndarray) -> np.ndarray:
+    """A dof permutation from the nested dissection of the node graph of `pattern`.
+
+    pattern: any matrix with the sparsity of the system (dofs x dofs); node_of_dof: the node
+    of each dof (dofs of one node stay together, in their order).
+    """
+    import pymetis
+
+    n_nodes = int(node_of_dof.max()) + 1
+    P = sp.csr_matrix((np.ones(len(node_of_dof)), (np.arange(len(node_of_dof)), node_of_dof)),
+                      shape=(len(node_of_dof), n_nodes))
+    A = abs(pattern).tocsr()
+    G = (P.T @ ((A + A.T) @ P)).tocsr()
+    G.setdiag(0)
+    G.eliminate_zeros()
+    adjacency = pymetis.CSRAdjacency(G.indptr.astype(np.int64), G.indices.astype(np.int64))
+    node_perm, _ = pymetis.nested_dissection(adjacency=adjacency, options=pymetis.Options(seed=1))
+    rank = np.empty(n_nodes, np.int64)
+    rank[np.asarray(node_perm)] = np.arange(n_nodes)
+    return np.argsort(rank[node_of_dof], kind="stable")
+
+
+def restrict(perm: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """The part of a permutation of [0, n) on the dofs [lo, hi), renumbered from 0."""
+    sel = perm[(perm >= lo) & (perm < hi)]
+    return sel - lo
+
+
+def symmetric_permute(A: sp.spmatrix, perm: np.ndarray) -> sp.csc_matrix:
+    """P A P^T as CSC, by a row gather and a column renumbering (no fancy column slicing)."""
+    iperm = np.empty_like(perm)
+    iperm[perm] = np.arange(len(perm))
+    B = A.tocsr()[perm]
+    B = sp.csr_matrix((B.data, iperm[B.indices], B.indptr), shape=B.shape)
+    return B.tocsc()
+
+
+class LU:
+    """SuperLU factors of A, with the ordering applied on the way in and out of `solve`."""
+
+    def __init__(self, A: sp.spmatrix, perm: np.ndarray | None = None):
+        self.perm = perm
+        opts = {"SymmetricMode": True}
+        if perm is None:
+            self.lu = sla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=PIVOT_THRESHOLD,
+                               options=opts)
+        else:
+            self.lu = sla.splu(symmetric_permute(A, perm), permc_spec="NATURAL",
+                               diag_pivot_thresh=PIVOT_THRESHOLD, options=opts)
+        self.shape = A.shape
+
+    @property
+    def fill(self) -> int:
+        return int(self.lu.L.nnz + self.lu.U.nnz)
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        if self.perm is None:
+            return self.lu.solve(b)
+        y = self.lu.solve(b[self.perm])
+        x = np.empty_like(y)
+        x[self.perm] = y
+        return x
