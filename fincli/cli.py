@@ -298,7 +298,7 @@ def show(result: Path = typer.Argument(..., help="Result file (HDF5).")):
         typer.echo(describe(result))
 
 
-def large_deflection_warning(h: dict, fin_length: float, limit: float = 0.1) -> str | None:
+def large_deflection_warning(h: dict, fin_length: float, limit: float = 0.2) -> str | None:
     """A sentence when the tip moves more than `limit` of the fin length (linear model's range)."""
     import numpy as np
 

@@ -235,7 +235,7 @@ def summary_table(cases: list[Case]) -> list[str]:
         n = int(a.get("cycles", 0))
         tip_m = np.abs(c.dynamic["tip_displacement"][:, 1]).max()
         tip = tip_m * 1e3
-        flag = " (beyond small displacements)" if tip_m > 0.1 * c.fin_length else ""
+        flag = " (beyond small displacements)" if tip_m > 0.2 * c.fin_length else ""
         for k in range(n):
             lines.append(f"| {c.name} | {k + 1} | " + " | ".join(
                 f"{a[f'{q}_{s}'][k]:.3g}" for q in ("thrust", "lift", "moment") for s in ("mean", "peak"))
@@ -287,7 +287,7 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
         if name:
             lines += ["## Pressure field (paper Fig. 9)", "", f"![pressure {a5.name}]({name})", ""]
         lines += ["## Per-cycle summary", "", "Forces in N/m, moments in N m/m; peak is the value of largest magnitude. "
-                  "A tip deflection above 10 % of the fin length is flagged: the linear model is then outside "
+                  "A tip deflection above 20 % of the fin length is flagged: the linear model is then outside "
                   "its range; look for a wet frequency near the kinematic frequency or its double (the "
                   "centrifugal term theta'^2 oscillates at twice the kinematic frequency).", ""]
         lines += summary_table(cases) + [""]

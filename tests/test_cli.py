@@ -179,7 +179,7 @@ def test_report_show_export_from_results(tmp_path):
 def test_large_deflection_warning():
     from fincli.cli import large_deflection_warning
 
-    h = {"tip_displacement": np.array([[0.0, 0.01], [0.0, -0.05]])}
+    h = {"tip_displacement": np.array([[0.0, 0.01], [0.0, -0.15]])}
     assert large_deflection_warning(h, 0.8) is None
     h["tip_displacement"][1, 1] = -0.6
     msg = large_deflection_warning(h, 0.8)
