@@ -237,7 +237,9 @@ def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
 
             r = run_dynamic(case, out, mesh_dir, progress=progress, status=_status)
         typer.echo(format_dynamic_summary(case.name, r["histories"], r["summary"]))
-        warn = large_deflection_warning(r["histories"], case.fin.length)
+        from .dynamic import large_deflection_warning
+
+        warn = large_deflection_warning(r["histories"]["tip_displacement"], case.fin.length)
         if warn:
             typer.echo(f"warning: {warn}", err=True)
         if timings:
@@ -297,14 +299,3 @@ def show(result: Path = typer.Argument(..., help="Result file (HDF5).")):
 
         typer.echo(describe(result))
 
-
-def large_deflection_warning(h: dict, fin_length: float, limit: float = 0.2) -> str | None:
-    """A sentence when the tip moves more than `limit` of the fin length (linear model's range)."""
-    import numpy as np
-
-    peak = float(np.abs(h["tip_displacement"][:, 1]).max())
-    if peak <= limit * fin_length:
-        return None
-    return (f"the tip deflects by {peak:.3g} m, {100 * peak / fin_length:.0f} % of the fin length: "
-            "beyond the small-displacement range of this linear model (a resonance? compare the wet "
-            "frequencies with the kinematic frequency and its double)")

@@ -215,6 +215,19 @@ def cycle_summary(time_: np.ndarray, series: dict, frequency: float) -> dict:
     return out
 
 
+LARGE_DEFLECTION = 0.2  # tip deflection / fin length beyond which the linear model is doubtful
+
+
+def large_deflection_warning(tip: np.ndarray, fin_length: float) -> str | None:
+    """A sentence when the tip (nt, 2) moves more than LARGE_DEFLECTION of the fin length."""
+    peak = float(np.abs(tip[:, 1]).max())
+    if peak <= LARGE_DEFLECTION * fin_length:
+        return None
+    return (f"the tip deflects by {peak:.3g} m, {100 * peak / fin_length:.0f} % of the fin length: "
+            "beyond the small-displacement range of this linear model (a resonance? compare the wet "
+            "frequencies with the kinematic frequency and its double)")
+
+
 def run(sys_: System, duration: float | None = None, time_step: float | None = None,
         progress=None) -> tuple[dict, dict, dict]:
     """Integrate the case's dynamic analysis. Returns (histories, cycle summary, timings).

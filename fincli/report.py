@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .dynamic import LARGE_DEFLECTION
 from .results import ResultError, open_result
 
 FAMILIES = {"A": "0/90/0/90/0 (first ply along the fin)", "B": "90/0/90/0/90 (first ply spanwise)"}
@@ -235,7 +236,7 @@ def summary_table(cases: list[Case]) -> list[str]:
         n = int(a.get("cycles", 0))
         tip_m = np.abs(c.dynamic["tip_displacement"][:, 1]).max()
         tip = tip_m * 1e3
-        flag = " (beyond small displacements)" if tip_m > 0.2 * c.fin_length else ""
+        flag = " (beyond small displacements)" if tip_m > LARGE_DEFLECTION * c.fin_length else ""
         for k in range(n):
             lines.append(f"| {c.name} | {k + 1} | " + " | ".join(
                 f"{a[f'{q}_{s}'][k]:.3g}" for q in ("thrust", "lift", "moment") for s in ("mean", "peak"))
@@ -287,7 +288,7 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
         if name:
             lines += ["## Pressure field (paper Fig. 9)", "", f"![pressure {a5.name}]({name})", ""]
         lines += ["## Per-cycle summary", "", "Forces in N/m, moments in N m/m; peak is the value of largest magnitude. "
-                  "A tip deflection above 20 % of the fin length is flagged: the linear model is then outside "
+                  f"A tip deflection above {LARGE_DEFLECTION:.0%} of the fin length is flagged: the linear model is then outside "
                   "its range; look for a wet frequency near the kinematic frequency or its double (the "
                   "centrifugal term theta'^2 oscillates at twice the kinematic frequency).", ""]
         lines += summary_table(cases) + [""]

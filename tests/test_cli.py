@@ -177,10 +177,10 @@ def test_report_show_export_from_results(tmp_path):
 
 
 def test_large_deflection_warning():
-    from fincli.cli import large_deflection_warning
+    from fincli.dynamic import large_deflection_warning
 
-    h = {"tip_displacement": np.array([[0.0, 0.01], [0.0, -0.15]])}
-    assert large_deflection_warning(h, 0.8) is None
-    h["tip_displacement"][1, 1] = -0.6
-    msg = large_deflection_warning(h, 0.8)
+    tip = np.array([[0.0, 0.01], [0.0, -0.15]])
+    assert large_deflection_warning(tip, 0.8) is None
+    tip[1, 1] = -0.6
+    msg = large_deflection_warning(tip, 0.8)
     assert "0.6 m" in msg and "75 %" in msg
