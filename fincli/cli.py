@@ -150,8 +150,11 @@ def format_modal_table(results: dict) -> str:
     media = list(results)
     k = max(len(r.omega2) for r in results.values())
     head = f"{'mode':>4}"
+    damped = "water" in results and results["water"].damping_ratio is not None
     for m in media:
         head += f"  {m + ' [Hz]':>24}" + (f"  {'fin share':>9}  {'kind':<4}" if m == "water" else "")
+        if m == "water" and damped:
+            head += f"  {'damping':>9}"
     lines = [head]
     for i in range(k):
         row = f"{i + 1:>4}"
@@ -161,6 +164,9 @@ def format_modal_table(results: dict) -> str:
             if m == "water":
                 share = r.fin_energy_fraction[i]
                 row += f"  {share:>9.4f}  {'fin' if share > 0.5 else 'pool':<4}"
+                if damped:
+                    z = r.damping_ratio[i]
+                    row += f"  {z:>9.2e}" if z < 1 - 1e-9 else f"  {'overdamp.':>9}"
         lines.append(row)
     if "vacuum" in results and "water" in results:
         fin_modes = [i for i, s in enumerate(results["water"].fin_energy_fraction) if s > 0.5]

@@ -38,6 +38,9 @@ class ModalResult:
     fin_energy_fraction: np.ndarray  # (k,)
     residual: np.ndarray             # (k,) relative residuals
     timings: dict = field(default_factory=dict)
+    damping_ratio: np.ndarray | None = None   # (k,) absorbing pool sides only
+    u_imag: np.ndarray | None = None          # imaginary parts of damped mode shapes
+    p_imag: np.ndarray | None = None
 
     @property
     def frequency(self) -> np.ndarray:
@@ -155,8 +158,7 @@ def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
     if not sys_.has_water:
         raise SolverError("the system was assembled without water")
     if sys_.B is not None:
-        raise SolverError("modal analysis with an absorbing pool side is not available "
-                          "(it is a quadratic eigenproblem); use free or rigid sides")
+        return solve_water_damped(sys_, k, shift_hz)
     _check_modes(sys_, k)
     t0 = time.perf_counter()
     sc = CoupledScaling.of(sys_)
@@ -195,6 +197,68 @@ def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
     _check_residuals("water", res)
     return ModalResult("water", omega2, u, p, fin_energy_fraction(sys_, u, p), res,
                        {"factorize": t1 - t0, "eigensolve": t2 - t1})
+
+
+def solve_water_damped(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
+    """Lowest k modes with absorbing pool sides: the quadratic eigenproblem
+    (lambda^2 M_g + lambda C_g + K_g) x = 0, C_g = [0 0; 0 B], B = int psi psi / (rho0 c0).
+
+    First companion form in z = (x, lambda x): [0 I; -K_g -C_g] z = lambda [I 0; 0 M_g] z,
+    shift-invert at the real sigma = -2 pi shift_hz. Applying (L - sigma N)^-1 N needs one LU of
+    K_g + sigma C_g + sigma^2 M_g (the size and pattern of the undamped problem):
+    a = Q(sigma)^-1 (-M_g y - (C_g + sigma M_g) x), b = x + sigma a.
+    Modes: lambda = -zeta w + i w sqrt(1 - zeta^2); omega2 = |lambda|^2 (so `frequency` is the
+    undamped natural frequency |lambda| / 2 pi), damping_ratio = -Re(lambda) / |lambda|.
+    """
+    _check_modes(sys_, k)
+    t0 = time.perf_counter()
+    sc = CoupledScaling.of(sys_)
+    A, B = coupled_blocks(sys_, sc)
+    D = sp.bmat([[sp.csr_matrix((sys_.n_u, sys_.n_u)), None],
+                 [None, (sc.r * sc.s) * sys_.B]], format="csc")
+    sigma = -TWO_PI * shift_hz
+    lu = factorize(A + sigma * D + sigma ** 2 * B, sys_.order("coupled"))
+    t1 = time.perf_counter()
+    n = A.shape[0]
+    CsB = (D + sigma * B).tocsr()
+
+    def apply(zin):
+        x, y = zin[:n], zin[n:]
+        a = lu.solve(-(B @ y) - CsB @ x)
+        return np.concatenate([a, x + sigma * a])
+
+    op = sla.LinearOperator((2 * n, 2 * n), matvec=apply, dtype=float)
+    want = 2 * k + 2                      # conjugate pairs
+    try:
+        nu, Z = sla.eigs(op, k=want, which="LM", v0=_start_vector(2 * n), tol=1e-12,
+                         ncv=min(2 * n - 1, max(2 * want + 2, 30)))
+    except sla.ArpackNoConvergence as exc:
+        raise SolverError(f"damped water eigen-solve did not converge ({len(exc.eigenvalues)} of {want})") from None
+    lam = sigma + 1.0 / nu
+    keep = np.flatnonzero(lam.imag >= -1e-9 * np.abs(lam))       # one of each pair
+    keep = keep[np.argsort(np.abs(lam[keep]))][:k]
+    if len(keep) < k:
+        raise SolverError(f"damped water eigen-solve found {len(keep)} of {k} modes; ask for fewer")
+    lam, X = lam[keep], Z[:n, keep]
+    if np.any(lam.real > 1e-9 * np.abs(lam)):
+        raise SolverError("damped water eigen-solve gave a growing mode: the absorbing sides are not right")
+    # Phase: the largest component real and positive.
+    idx = np.argmax(np.abs(X), axis=0)
+    X = X * np.exp(-1j * np.angle(X[idx, np.arange(k)]))
+    AX, BX, DX = A @ X, B @ X, D @ X
+    res = np.linalg.norm(AX + DX * lam + BX * lam ** 2, axis=0) / (
+        (_norm1(A) + np.abs(lam) * _norm1(D) + np.abs(lam) ** 2 * _norm1(B)) * np.linalg.norm(X, axis=0))
+    u, p = X[:sys_.n_u], sc.s * X[sys_.n_u:]
+    w2 = np.abs(lam) ** 2
+    norm = (np.einsum("ik,ik->k", u.conj(), sys_.M @ u) + np.einsum("ik,ik->k", p.conj(), sys_.H @ p) / w2 ** 2).real
+    u, p = u / np.sqrt(norm), p / np.sqrt(norm)
+    uKu = np.einsum("ik,ik->k", u.conj(), sys_.K @ u).real
+    pQp = np.einsum("ik,ik->k", p.conj(), sys_.Q @ p).real
+    t2 = time.perf_counter()
+    _check_residuals("water (absorbing sides)", res)
+    return ModalResult("water", w2, u.real, p.real, uKu / (uKu + pQp), res,
+                       {"factorize": t1 - t0, "eigensolve": t2 - t1},
+                       damping_ratio=-lam.real / np.abs(lam), u_imag=u.imag, p_imag=p.imag)
 
 
 def energies(sys_: System, u: np.ndarray, p: np.ndarray) -> dict:

@@ -6,7 +6,8 @@
     /mesh/fin_nodes       (nn, 2) P2 nodes of the fin [m]; fin_elements (ne, 6)
     /mesh/pressure_nodes  (npn,) index into /mesh/points of each pressure node
     /modal/<medium>/      frequency [Hz], omega2 [rad^2/s^2], fin_energy_fraction [1],
-                          residual [1], u (k, nn, 2) [m], p (k, npn) [Pa] (water media)
+                          residual [1], u (k, nn, 2) [m], p (k, npn) [Pa] (water media);
+                          with absorbing sides also damping_ratio [1], u_imag, p_imag
     /dynamic/             time [s], pitch [rad], heave [m], thrust, lift [N/m], moment [N m/m],
                           force_x_pool, force_y_pool [N/m], tip_displacement (nt, 2) [m],
                           snapshots/{time, u, p}; attrs: per-cycle summary
@@ -143,6 +144,11 @@ class ResultWriter:
                  description="mode shapes on /mesh/fin_nodes, u^T M u + p^T H p / omega^4 = 1")
         if res.p is not None:
             _dataset(g, "p", sys_.expand_p(res.p), "Pa", True, description="on /mesh/pressure_nodes")
+        if res.damping_ratio is not None:
+            _dataset(g, "damping_ratio", res.damping_ratio, "1",
+                     description="absorbing sides: -Re(lambda)/|lambda|; frequency is |lambda|/2pi; 1 = overdamped")
+            _dataset(g, "u_imag", sys_.expand_u(res.u_imag), "m", True)
+            _dataset(g, "p_imag", sys_.expand_p(res.p_imag), "Pa", True)
         for k, v in res.timings.items():
             g.attrs[f"time_{k}"] = v
         self._written.add("modal")

@@ -134,3 +134,59 @@ def test_too_many_modes_is_an_error():
     _, s = built(((0.8, 90),), water=False)
     with pytest.raises(modal.SolverError, match="modes"):
         modal.solve_vacuum(s, s.n_u)
+
+
+ABSORB = "pool: {boundaries: {left: absorbing, right: absorbing, bottom: absorbing}}\n"
+
+
+def test_absorbing_sides_keep_the_fin_modes_and_absorb_the_pool_modes():
+    """Impedance-matched sides: at fin frequencies they act almost as rigid walls (the fin
+    modes move < 0.1 % and radiate a little, zeta < 1e-3); the standing pool modes are gone."""
+    coarse = "mesh: {fin_size: 2.9e-3, far_size: 0.15}\n"
+    _, rigid = built(((0.8, 0), (0.6, 90)), coarse)
+    _, absorb = built(((0.8, 0), (0.6, 90)), coarse + ABSORB)
+    r, a = modal.solve_water(rigid, 10), modal.solve_water(absorb, 10)
+    fin_r = r.frequency[r.fin_energy_fraction > 0.5][:6]
+    fin_a = a.frequency[(a.fin_energy_fraction > 0.5)][:6]
+    np.testing.assert_allclose(fin_a, fin_r, rtol=1e-3)
+    assert np.all(a.damping_ratio[a.fin_energy_fraction > 0.5][:6] < 1e-3)
+    assert np.all(a.damping_ratio[a.fin_energy_fraction > 0.5][:6] > 0)
+    lightly = a.frequency[(a.fin_energy_fraction < 0.5) & (a.damping_ratio < 0.5)]
+    assert not np.any(np.abs(lightly - 181.25) < 5.0), lightly
+
+
+def test_damped_modes_match_a_dense_solve_of_the_quadratic_problem():
+    """A tiny case solved both ways: shift-invert Arnoldi on the companion form against
+    scipy.linalg.eig (QZ) of the whole companion pencil. QZ on a pencil whose entries span
+    13 decades has backward errors up to 1e-7 here, so each of its eigenvalues gets one Newton
+    step on the quadratic problem, lambda -= y^H Q(lambda) x / y^H Q'(lambda) x, with its own
+    right vector x and left vector y (the second block of the companion's left vector)."""
+    import scipy.linalg as sla
+    from fincli.modal import CoupledScaling, coupled_blocks
+    import scipy.sparse as sp
+
+    extra = ("pool: {length: 0.3, depth: 0.1, boundaries: {right: absorbing, bottom: absorbing}}\n"
+             "mesh: {fin_size: 5.8e-3, far_size: 0.04, grading: 0.05}\n")
+    _, s = built(((0.1, 0),), extra)
+    a = modal.solve_water(s, 4)
+    sc = CoupledScaling.of(s)
+    A, B = coupled_blocks(s, sc)
+    D = sp.bmat([[sp.csr_matrix((s.n_u, s.n_u)), None], [None, sc.r * sc.s * s.B]])
+    n = A.shape[0]
+    assert n < 600
+    Z, I = np.zeros((n, n)), np.eye(n)
+    L = np.block([[Z, I], [-A.toarray(), -D.toarray()]])
+    N = np.block([[I, Z], [Z, B.toarray()]])
+    lam, W, V = sla.eig(L, N, left=True, right=True)
+    ok = np.flatnonzero(np.isfinite(lam) & (lam.imag >= -1e-9 * np.abs(lam)))
+    idx = ok[np.argsort(np.abs(lam[ok]))][:4]
+    Ad, Bd, Dd = A.toarray(), B.toarray(), D.toarray()
+    refined = []
+    for j in idx:
+        l, x, y = lam[j], V[:n, j], W[n:, j]
+        q = y.conj() @ ((Ad + l * Dd + l * l * Bd) @ x)
+        dq = y.conj() @ ((Dd + 2 * l * Bd) @ x)
+        refined.append(l - q / dq)
+    refined = np.array(refined)
+    np.testing.assert_allclose(np.abs(refined), np.sqrt(a.omega2), rtol=1e-9)
+    np.testing.assert_allclose(-refined.real / np.abs(refined), a.damping_ratio, rtol=1e-6, atol=1e-12)
