@@ -38,4 +38,4 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench.py
 
 clean:
-	rm -rf results report meshes/*.msh meshes/*.key
+	rm -rf results report meshes/*.msh meshes/*.key meshes/*.npz

@@ -6,14 +6,17 @@ writes its result file atomically (`results.ResultWriter`).
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from . import dynamic as dyn
 from . import modal
 from .config import Case, ConfigError
-from .geometry import get_mesh
+from .geometry import get_mesh, mesh_key
 from .results import ResultWriter
 from .system import System, assemble
 
@@ -26,13 +29,39 @@ class Prepared:
 
 
 def prepare(case: Case, mesh_dir: str | Path = "meshes", water: bool = True) -> Prepared:
-    """Mesh (or reuse the stored mesh) and assemble the case."""
+    """Mesh (or reuse the stored mesh), assemble the case, and order its dofs (the ordering
+    is stored beside the mesh and reused with it)."""
     t0 = time.perf_counter()
     mesh, reused = get_mesh(case, mesh_dir)
     t1 = time.perf_counter()
     sys_ = assemble(case, mesh, water=water)
     t2 = time.perf_counter()
-    return Prepared(sys_, reused, {"mesh": t1 - t0, "assembly": t2 - t1})
+    _load_or_store_ordering(sys_, Path(mesh_dir) / f"{case.name}.order.npz", mesh_key(case))
+    t3 = time.perf_counter()
+    return Prepared(sys_, reused, {"mesh": t1 - t0, "assembly": t2 - t1, "ordering": t3 - t2})
+
+
+def _load_or_store_ordering(sys_: System, path: Path, key: str) -> None:
+    """The nested-dissection ordering depends on the mesh and on which dofs are free."""
+    free_sides = sorted(k for k, v in sys_.case.pool.boundaries.items() if v == "free")
+    tag = f"{key}:{sys_.n_u}:{sys_.n_p}:{','.join(free_sides)}:{sys_.has_water}"
+    try:
+        with np.load(path) as z:
+            if str(z["tag"]) == tag:
+                sys_.set_order(z["coupled"])
+                return
+    except (OSError, KeyError, ValueError):
+        pass
+    perm = sys_.order("coupled")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.npz")
+    try:
+        np.savez(tmp, tag=np.array(tag), coupled=perm)
+        os.replace(tmp, path)
+    except OSError:
+        pass  # a read-only mesh folder costs only the time to order again
+    finally:
+        if tmp.exists():
+            tmp.unlink()
 
 
 def run_mesh(case: Case, mesh_dir: str | Path = "meshes") -> dict:

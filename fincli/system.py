@@ -76,6 +76,12 @@ class System:
         full[self.p_free] = p
         return full if p.ndim == 1 else full.T
 
+    def set_order(self, perm: np.ndarray) -> None:
+        """Use a stored coupled ordering (see `order`)."""
+        nu = self.n_u
+        self._orders = {"coupled": perm, "u": ordering.restrict(perm, 0, nu),
+                        "p": ordering.restrict(perm, nu, nu + self.n_p)}
+
     def order(self, which: str) -> np.ndarray:
         """Fill-reducing dof permutation for "coupled" ([u; p] dofs), "u" or "p" matrices:
         one nested dissection of the node graph, restricted to each block (cached)."""
@@ -87,10 +93,7 @@ class System:
                 nodes = np.concatenate([unode, unode.max() + 1 + np.arange(self.n_p)])
             else:
                 pattern, nodes = self.K, unode
-            perm = ordering.nested_dissection(pattern, nodes)
-            self._orders["coupled"] = perm
-            self._orders["u"] = ordering.restrict(perm, 0, nu)
-            self._orders["p"] = ordering.restrict(perm, nu, nu + self.n_p)
+            self.set_order(ordering.nested_dissection(pattern, nodes))
         return self._orders[which]
 
     def tip_dofs(self) -> tuple[int, int]:

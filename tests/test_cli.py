@@ -41,7 +41,8 @@ def test_modal_prints_the_table_the_file_holds(tmp_path):
         assert "layers" in f["config"][()].decode()
     np.testing.assert_allclose(printed, freq, rtol=1e-4)
     np.testing.assert_allclose(freq[0], 3.1719, rtol=3e-3)
-    # A second run reuses the stored mesh and gives the same digits.
+    # A second run reuses the stored mesh and dof ordering and gives the same digits.
+    assert (tmp_path / "meshes" / "one.order.npz").exists()
     r2 = fin("mesh", cfg, "--mesh-dir", tmp_path / "meshes")
     assert "reused" in r2.stdout
     r3 = fin("modal", cfg, "-o", tmp_path / "two.h5", "--mesh-dir", tmp_path / "meshes")
