@@ -129,7 +129,8 @@ def validate(config: Path = typer.Argument(..., help="YAML case file.")):
 
 @app.command()
 def mesh(config: Path = typer.Argument(..., help="YAML case file."), mesh_dir: str = MESH_DIR,
-         fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE):
+         fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE,
+         plot: Optional[Path] = typer.Option(None, "--plot", help="Also draw the mesh to this PNG.")):
     """Build (or reuse) the case's mesh and report its size."""
     with guard():
         from .runs import run_mesh
@@ -143,6 +144,12 @@ def mesh(config: Path = typer.Argument(..., help="YAML case file."), mesh_dir: s
             typer.echo(f"    {g:<8} {n}")
         typer.echo("  boundary edges  " + ", ".join(f"{k} {v}" for k, v in info["edges"].items()))
         typer.echo(f"  smallest edge {info['smallest_edge'] * 1e3:.3f} mm, largest {info['largest_edge'] * 1e3:.1f} mm")
+        if plot is not None:
+            from .geometry import read_msh
+            from .report import figure_mesh
+
+            figure_mesh(read_msh(info["path"]), plot, f"{case.name}: {info['triangles']} triangles")
+            typer.echo(f"wrote {plot}")
 
 
 def format_modal_table(results: dict) -> str:

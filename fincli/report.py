@@ -116,6 +116,11 @@ def frequency_tables(cases: list[Case], paper: dict) -> tuple[list[str], dict]:
             orders[(fam, medium)] = (ours_o, paper_o, same)
             lines.append(f"Order by f1 (highest first): fincli **{ours_o}**"
                          + (f"; paper **{paper_o}** — {'the same' if same else 'different'}." if paper_o else "."))
+            if paper_o and not same:
+                ranked = sorted(ours_f1.items(), key=lambda kv: -kv[1])
+                gaps = [(a[0], b[0], (a[1] - b[1]) / b[1]) for a, b in zip(ranked, ranked[1:])]
+                lines.append("Our f1: " + ", ".join(f"{n}L {f:.4f} Hz" for n, f in ranked) + "; closest pair "
+                             + "{}L / {}L, {:.1%} apart.".format(*min(gaps, key=lambda g: g[2])))
             lines.append("")
     return lines, orders
 
@@ -133,6 +138,35 @@ def _fin_outline_plot(ax, c: Case, u=None, scale=0.0, color="k"):
     nodes = c.mesh["fin_nodes"] + (scale * u if u is not None else 0.0)
     tri = c.mesh["fin_elements"][:, :3]
     ax.triplot(nodes[:, 0], nodes[:, 1], tri, color=color, lw=0.2)
+
+
+def figure_mesh(mesh, path: Path, title: str = "") -> Path:
+    """The whole pool, and the root and the ply drops close up, with the ply regions shaded."""
+    plt = _mpl()
+    p, t, reg = mesh.points, mesh.triangles, mesh.region
+    fin = p[np.unique(t[reg > 0])]
+    x0, x1 = fin[:, 0].min(), fin[:, 0].max()
+    y0, y1 = fin[:, 1].min(), fin[:, 1].max()
+    fig = plt.figure(figsize=(11, 8), constrained_layout=True)
+    gs = fig.add_gridspec(2, 2)
+    views = [(fig.add_subplot(gs[0, :]), None),
+             (fig.add_subplot(gs[1, 0]), (x0 - 0.01, x0 + 0.03, y0 - 0.01, y1 + 0.01)),
+             (fig.add_subplot(gs[1, 1]), (x1 - 0.03, x1 + 0.01, y0 - 0.01, y1 + 0.01))]
+    for ax, box in views:
+        ax.tripcolor(p[:, 0], p[:, 1], t, facecolors=(reg > 0) * (1.0 + reg), cmap="Blues",
+                     edgecolors="k", linewidth=0.1 if box is None else 0.3)
+        if box:
+            ax.set_xlim(box[0], box[1])
+            ax.set_ylim(box[2], box[3])
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+    views[1][0].set_title("root (clamped edge)", fontsize=9)
+    views[2][0].set_title("free end of ply 1", fontsize=9)
+    fig.suptitle(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def figure_mode_shapes(c: Case, out: Path) -> str | None:

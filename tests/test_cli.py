@@ -43,8 +43,8 @@ def test_modal_prints_the_table_the_file_holds(tmp_path):
     np.testing.assert_allclose(freq[0], 3.1719, rtol=3e-3)
     # A second run reuses the stored mesh and dof ordering and gives the same digits.
     assert (tmp_path / "meshes" / "one.order.npz").exists()
-    r2 = fin("mesh", cfg, "--mesh-dir", tmp_path / "meshes")
-    assert "reused" in r2.stdout
+    r2 = fin("mesh", cfg, "--mesh-dir", tmp_path / "meshes", "--plot", tmp_path / "mesh.png")
+    assert "reused" in r2.stdout and (tmp_path / "mesh.png").stat().st_size > 10_000
     r3 = fin("modal", cfg, "-o", tmp_path / "two.h5", "--mesh-dir", tmp_path / "meshes")
     with h5py.File(tmp_path / "one.h5") as a, h5py.File(tmp_path / "two.h5") as b:
         np.testing.assert_array_equal(a["modal/vacuum/frequency"][()], b["modal/vacuum/frequency"][()])
@@ -165,6 +165,7 @@ def test_report_show_export_from_results(tmp_path):
     text = (tmp_path / "rep" / "README.md").read_text()
     assert "Family A, vacuum (paper Table 1)" in text and "Family B, water (paper Table 4)" in text
     assert "| A-2L | paper | 12.62 |" in text
+    assert "Order by f1 (highest first): fincli" in text
     assert (tmp_path / "rep" / "forces_A.png").stat().st_size > 10_000
     r = fin("export", outs[0], "-o", tmp_path / "vtk")
     assert r.returncode == 0, r.stderr
