@@ -24,7 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .config import Kinematics
-from .modal import CoupledScaling, SolverError, factorize
+from .modal import CoupledScaling, SolverError, coupled_blocks, coupled_damping, factorize
 from .system import System
 
 
@@ -144,17 +144,8 @@ class CoupledOperators:
 
 def coupled_operators(sys_: System, mass_damping=0.0, stiffness_damping=0.0) -> CoupledOperators:
     sc = CoupledScaling.of(sys_)
-    s, r = sc.s, sc.r
-    K = sp.bmat([[sys_.K, s * sys_.C], [None, (r * s) * sys_.H]], format="csc")
-    M = sp.bmat([[sys_.M, None], [-r * sys_.C.T, (r * s) * sys_.Q]], format="csc")
-    C = None
-    fin_damp = mass_damping * sys_.M + stiffness_damping * sys_.K if (mass_damping or stiffness_damping) else None
-    water_damp = (r * s) * sys_.B if sys_.B is not None else None
-    if fin_damp is not None or water_damp is not None:
-        nu, npp = sys_.n_u, sys_.n_p
-        C = sp.bmat([[fin_damp if fin_damp is not None else sp.csr_matrix((nu, nu)), None],
-                     [None, water_damp if water_damp is not None else sp.csr_matrix((npp, npp))]],
-                    format="csc")
+    K, M = coupled_blocks(sys_, sc)
+    C = coupled_damping(sys_, sc, mass_damping, stiffness_damping)
     return CoupledOperators(M, C, K, sc, sys_.n_u)
 
 

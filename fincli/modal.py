@@ -148,6 +148,18 @@ def coupled_blocks(sys_: System, sc: CoupledScaling):
     return A, B
 
 
+def coupled_damping(sys_: System, sc: CoupledScaling, mass: float = 0.0, stiffness: float = 0.0):
+    """Scaled C_g = [mass M + stiffness K, 0; 0, rsB] (Rayleigh on the fin, absorbing sides on
+    the water), or None when there is no damping at all."""
+    fin = mass * sys_.M + stiffness * sys_.K if (mass or stiffness) else None
+    water = (sc.r * sc.s) * sys_.B if sys_.B is not None else None
+    if fin is None and water is None:
+        return None
+    return sp.bmat([[fin if fin is not None else sp.csr_matrix((sys_.n_u, sys_.n_u)), None],
+                    [None, water if water is not None else sp.csr_matrix((sys_.n_p, sys_.n_p))]],
+                   format="csc")
+
+
 def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
     """Lowest k modes of the coupled fin/water pencil by shift-invert Arnoldi.
 
@@ -214,8 +226,7 @@ def solve_water_damped(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResu
     t0 = time.perf_counter()
     sc = CoupledScaling.of(sys_)
     A, B = coupled_blocks(sys_, sc)
-    D = sp.bmat([[sp.csr_matrix((sys_.n_u, sys_.n_u)), None],
-                 [None, (sc.r * sc.s) * sys_.B]], format="csc")
+    D = coupled_damping(sys_, sc)
     sigma = -TWO_PI * shift_hz
     lu = factorize(A + sigma * D + sigma ** 2 * B, sys_.order("coupled"))
     t1 = time.perf_counter()

@@ -86,7 +86,6 @@ class System:
         """Fill-reducing dof permutation for "coupled" ([u; p] dofs), "u" or "p" matrices:
         one nested dissection of the node graph, restricted to each block (cached)."""
         if not self._orders:
-            nu = self.n_u
             unode = np.unique(self.u_free // 2, return_inverse=True)[1]
             if self.has_water:
                 pattern = sp.bmat([[self.K, self.C], [self.C.T, self.H]], format="csr")
