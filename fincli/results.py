@@ -68,7 +68,6 @@ class ResultWriter:
         self.case = case
         self.tmp = temp_path(self.path)
         self.f: h5py.File | None = None
-        self._written: set[str] = set()
 
     def __enter__(self):
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -98,7 +97,8 @@ class ResultWriter:
         return False
 
     def _carry_over(self):
-        """Copy /modal or /dynamic from an earlier complete result of the same config."""
+        """Copy what this run did not write (/dynamic, /modal, or modal media) from an earlier
+        complete result of the same model."""
         if not self.path.exists():
             return
         try:
@@ -108,9 +108,11 @@ class ResultWriter:
                 if not same_model(old["config"][()].decode(), self.case.resolved_yaml()):
                     return
                 for g in ("modal", "dynamic"):
-                    if g in old and g not in self._written:
+                    if g not in old:
+                        continue
+                    if g not in self.f:
                         old.copy(old[g], self.f, name=g)
-                    elif g == "modal" and g in old and g in self._written:
+                    elif g == "modal":
                         for medium in old["modal"]:
                             if medium not in self.f["modal"]:
                                 old.copy(old["modal"][medium], self.f["modal"], name=medium)
@@ -130,7 +132,6 @@ class ResultWriter:
             _dataset(g, "pressure_nodes", sys_.p_vertices, "1", True)
         g.attrs["pivot"] = np.asarray(sys_.case.fin.pivot)
         g.attrs["tip_node"] = sys_.tip
-        self._written.add("mesh")
 
     def modal(self, res, sys_):
         g = self.f.require_group("modal").create_group(res.medium)
@@ -151,7 +152,6 @@ class ResultWriter:
             _dataset(g, "p_imag", sys_.expand_p(res.p_imag), "Pa", True)
         for k, v in res.timings.items():
             g.attrs[f"time_{k}"] = v
-        self._written.add("modal")
 
     def dynamic(self, out: dict, summary: dict, attrs: dict):
         g = self.f.create_group("dynamic")
@@ -170,7 +170,6 @@ class ResultWriter:
             g.attrs[k] = v
         for k, v in attrs.items():
             g.attrs[k] = v
-        self._written.add("dynamic")
 
 
 def open_result(path: str | Path) -> h5py.File:

@@ -186,3 +186,19 @@ def test_large_deflection_warning():
     tip[1, 1] = -0.6
     msg = large_deflection_warning(tip, 0.8)
     assert "0.6 m" in msg and "75 %" in msg
+
+
+def test_modal_runs_of_different_media_share_one_file(tmp_path):
+    cfg = tmp_path / "one.yaml"
+    cfg.write_text("fin:\n  layers:\n    - {length: 0.3, angle: 0}\nmesh: {far_size: 0.4}\nmodal: {modes: 3}\n")
+    out = tmp_path / "one.h5"
+    common = ["-o", out, "--mesh-dir", tmp_path / "m"]
+    assert fin("modal", cfg, "--medium", "vacuum", *common).returncode == 0
+    assert fin("modal", cfg, "--medium", "water", *common).returncode == 0
+    with h5py.File(out) as f:
+        assert set(f["modal"]) == {"vacuum", "water"}
+    # Another model (a different ply) does not inherit the earlier results.
+    cfg.write_text("fin:\n  layers:\n    - {length: 0.3, angle: 90}\nmesh: {far_size: 0.4}\nmodal: {modes: 3}\n")
+    assert fin("modal", cfg, "--medium", "water", *common).returncode == 0
+    with h5py.File(out) as f:
+        assert set(f["modal"]) == {"water"}
