@@ -220,9 +220,7 @@ def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                 timings: bool = typer.Option(False, "--timings", help="Print phase timings.")):
     """Heave + pitch response in the ankle's frame: thrust, lift and moment histories."""
     with guard():
-        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                                   TimeRemainingColumn)
-
+        from .dynamic import large_deflection_warning
         from .runs import run_dynamic
 
         case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size},
@@ -231,33 +229,39 @@ def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
         dt = case.dynamic.time_step
         typer.echo(f"{case.name}: {len(case.fin.layers)} plies, {case.dynamic.duration:g} s at dt = {dt:g} s "
                    f"({case.dynamic.scheme}, start {case.dynamic.start})", err=True)
-        with Progress(TextColumn("  stepping"), BarColumn(), MofNCompleteColumn(),
-                      TextColumn("t = {task.fields[t]:.2f} s"), TextColumn("{task.fields[rate]:.0f} steps/s"),
-                      TimeRemainingColumn(), transient=True, disable=not sys.stderr.isatty()) as bar:
-            task = None
-            import time as _time
-
-            t_start = [None]
-
-            def progress(i, n):
-                nonlocal task
-                if task is None:
-                    task = bar.add_task("steps", total=n, t=0.0, rate=0.0)
-                    t_start[0] = _time.perf_counter()
-                if i % 10 == 0 or i == n:
-                    el = _time.perf_counter() - t_start[0]
-                    bar.update(task, completed=i, t=i * dt, rate=i / el if el > 0 else 0.0)
-
+        with step_progress(dt) as progress:
             r = run_dynamic(case, out, mesh_dir, progress=progress, status=_status)
         typer.echo(format_dynamic_summary(case.name, r["histories"], r["summary"]))
-        from .dynamic import large_deflection_warning
-
         warn = large_deflection_warning(r["histories"]["tip_displacement"], case.fin.length)
         if warn:
             typer.echo(f"warning: {warn}", err=True)
         if timings:
             typer.echo("timings [s]: " + ", ".join(f"{k} {v:.4g}" for k, v in r["timings"].items()))
         typer.echo(f"wrote {out}")
+
+
+@contextlib.contextmanager
+def step_progress(dt: float):
+    """A progress bar on a terminal (steps, simulated time, steps per second, time left);
+    yields the callback progress(i, n) that the time stepping calls after step i of n."""
+    import time
+
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    with Progress(TextColumn("  stepping"), BarColumn(), MofNCompleteColumn(),
+                  TextColumn("t = {task.fields[t]:.2f} s"), TextColumn("{task.fields[rate]:.0f} steps/s"),
+                  TimeRemainingColumn(), transient=True, disable=not sys.stderr.isatty()) as bar:
+        state = {}
+
+        def progress(i, n):
+            if not state:
+                state["task"] = bar.add_task("steps", total=n, t=0.0, rate=0.0)
+                state["t0"] = time.perf_counter()
+            if i % 10 == 0 or i == n:
+                elapsed = time.perf_counter() - state["t0"]
+                bar.update(state["task"], completed=i, t=i * dt, rate=i / elapsed if elapsed > 0 else 0.0)
+
+        yield progress
 
 
 def format_dynamic_summary(name: str, h: dict, summary: dict) -> str:
