@@ -28,7 +28,7 @@ def paper_tables() -> dict:
     return yaml.safe_load(text)
 
 
-class Case:
+class ResultCase:
     """What the report needs of one result file, read once."""
 
     def __init__(self, path: Path):
@@ -73,14 +73,14 @@ def _order(values: dict) -> str:
     return " > ".join(f"{n}L" for n, _ in sorted(values.items(), key=lambda kv: -kv[1]))
 
 
-def _fin_modes(c: Case, medium: str) -> np.ndarray:
+def _fin_modes(c: ResultCase, medium: str) -> np.ndarray:
     m = c.modal[medium]
     if medium == "water":
         return m["frequency"][m["fin_energy_fraction"] > 0.5]
     return m["frequency"]
 
 
-def frequency_tables(cases: list[Case], paper: dict) -> tuple[list[str], dict]:
+def frequency_tables(cases: list[ResultCase], paper: dict) -> tuple[list[str], dict]:
     lines, orders = [], {}
     for fam in sorted({c.family for c in cases}):
         fam_cases = sorted((c for c in cases if c.family == fam), key=lambda c: c.n_plies)
@@ -169,7 +169,7 @@ def figure_mesh(mesh, path: Path, title: str = "") -> Path:
     return path
 
 
-def figure_mode_shapes(c: Case, out: Path) -> str | None:
+def figure_mode_shapes(c: ResultCase, out: Path) -> str | None:
     if "water" not in c.modal or "u" not in c.modal["water"]:
         return None
     plt = _mpl()
@@ -207,7 +207,7 @@ QUANT = {"thrust": ("thrust T [N/m]", "Figs. 3 / 6"), "lift": ("lift L [N/m]", "
          "moment": ("moment M_z [N m/m]", "Figs. 5 / 8")}
 
 
-def figure_histories(cases: list[Case], fam: str, out: Path) -> str | None:
+def figure_histories(cases: list[ResultCase], fam: str, out: Path) -> str | None:
     have = sorted((c for c in cases if c.family == fam and c.dynamic is not None), key=lambda c: c.n_plies)
     if not have:
         return None
@@ -228,7 +228,7 @@ def figure_histories(cases: list[Case], fam: str, out: Path) -> str | None:
     return path.name
 
 
-def figure_pressure_snapshots(c: Case, out: Path, times=(2.0, 4.0, 6.0, 8.0)) -> str | None:
+def figure_pressure_snapshots(c: ResultCase, out: Path, times=(2.0, 4.0, 6.0, 8.0)) -> str | None:
     if c.dynamic is None or len(c.dynamic["snap_time"]) == 0:
         return None
     times = [t for t in times if t <= c.dynamic["snap_time"][-1] + 1e-9] or [c.dynamic["snap_time"][-1]]
@@ -259,7 +259,7 @@ def figure_pressure_snapshots(c: Case, out: Path, times=(2.0, 4.0, 6.0, 8.0)) ->
     return path.name
 
 
-def summary_table(cases: list[Case]) -> list[str]:
+def summary_table(cases: list[ResultCase]) -> list[str]:
     have = [c for c in sorted(cases, key=lambda c: (c.family, c.n_plies)) if c.dynamic is not None]
     if not have:
         return []
@@ -285,7 +285,7 @@ def summary_table(cases: list[Case]) -> list[str]:
 def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
     """Write out_dir/README.md and its figures; returns the README path."""
     out = Path(out_dir)
-    cases = [Case(p) for p in paths]
+    cases = [ResultCase(p) for p in paths]
     if not cases:
         raise ResultError("no result files given")
     out.mkdir(parents=True, exist_ok=True)
