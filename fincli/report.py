@@ -134,7 +134,7 @@ def _mpl():
     return plt
 
 
-def _fin_outline_plot(ax, c: Case, u=None, scale=0.0, color="k"):
+def _fin_outline_plot(ax, c: ResultCase, u=None, scale=0.0, color="k"):
     nodes = c.mesh["fin_nodes"] + (scale * u if u is not None else 0.0)
     tri = c.mesh["fin_elements"][:, :3]
     ax.triplot(nodes[:, 0], nodes[:, 1], tri, color=color, lw=0.2)
