@@ -190,3 +190,26 @@ def test_damped_modes_match_a_dense_solve_of_the_quadratic_problem():
     refined = np.array(refined)
     np.testing.assert_allclose(np.abs(refined), np.sqrt(a.omega2), rtol=1e-9)
     np.testing.assert_allclose(-refined.real / np.abs(refined), a.damping_ratio, rtol=1e-6, atol=1e-12)
+
+
+def test_direct_constants_and_halpin_tsai_run_end_to_end():
+    """The same constants given as `orthotropic:` reproduce the micromechanics case exactly;
+    Halpin-Tsai's stiffer transverse modulus raises f1 of a 90 deg ply, as E2 does."""
+    from fincli.materials import halpin_tsai, rule_of_mixtures
+
+    seed = (0.6, 38.0e9, 0.22, 1950.0, 3.45e9, 0.30, 1200.0)
+    rom = rule_of_mixtures(*seed)
+    ortho = "materials:\n  ply:\n    orthotropic: {" + ", ".join(f"{k}: {v!r}" for k, v in rom.as_dict().items()) + "}\n"
+    base = "mesh: {fin_size: 2.9e-3, far_size: 0.3}\n"
+    _, s_mm = built(((0.5, 90),), base, water=False)
+    _, s_or = built(((0.5, 90),), base + ortho, water=False)
+    f_mm = modal.solve_vacuum(s_mm, 3).frequency
+    np.testing.assert_allclose(modal.solve_vacuum(s_or, 3).frequency, f_mm, rtol=1e-12)
+    _, s_ht = built(((0.5, 90),), base + "materials: {ply: {micromechanics: {rule: halpin-tsai}}}\n", water=False)
+    f_ht = modal.solve_vacuum(s_ht, 3).frequency
+    ht = halpin_tsai(*seed)
+    # For a 90 deg ply in plane strain the bending stiffness is governed by E2 (and nu23).
+    D_rom, D_ht = plane_matrix(rom, 90, "plane-strain"), plane_matrix(ht, 90, "plane-strain")
+    ratio = np.sqrt((D_ht[0, 0] - D_ht[0, 1] ** 2 / D_ht[1, 1]) / (D_rom[0, 0] - D_rom[0, 1] ** 2 / D_rom[1, 1]))
+    assert ht.E2 > rom.E2
+    np.testing.assert_allclose(f_ht[0] / f_mm[0], ratio, rtol=2e-3)
