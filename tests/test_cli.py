@@ -202,3 +202,32 @@ def test_modal_runs_of_different_media_share_one_file(tmp_path):
     assert fin("modal", cfg, "--medium", "water", *common).returncode == 0
     with h5py.File(out) as f:
         assert set(f["modal"]) == {"water"}
+
+
+SPEC_EXAMPLE = """name: A-3L
+fin:
+  thickness: 5.8e-3
+  layers:
+    - {length: 0.8, angle: 0}
+    - {length: 0.6, angle: 90}
+    - {length: 0.5, angle: 0}
+mesh: {fin_size: 1.9e-3, far_size: 0.2}
+"""
+
+
+def test_spec_example_table_matches_the_file(tmp_path):
+    """SPEC section 6's 3-ply example: the printed vacuum and water columns are the file's."""
+    cfg = tmp_path / "A-3L.yaml"
+    cfg.write_text(SPEC_EXAMPLE)
+    out = tmp_path / "A-3L.h5"
+    r = fin("modal", cfg, "-o", out, "--mesh-dir", tmp_path / "m")
+    assert r.returncode == 0, r.stderr
+    rows = [line.split() for line in r.stdout.splitlines() if line.strip()[:1].isdigit()]
+    assert len(rows) == 8
+    vac, wat = np.array([float(x[1]) for x in rows]), np.array([float(x[2]) for x in rows])
+    with h5py.File(out) as f:
+        np.testing.assert_allclose(vac, f["modal/vacuum/frequency"][()], rtol=1e-4)
+        np.testing.assert_allclose(wat, f["modal/water/frequency"][()], rtol=1e-4)
+        kinds = [x[4] for x in rows]
+        share = f["modal/water/fin_energy_fraction"][()]
+        assert kinds == ["fin" if s > 0.5 else "pool" for s in share]
