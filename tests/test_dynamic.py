@@ -218,3 +218,29 @@ def test_dynamic_run_is_deterministic():
     b, _, _ = dyn.run(s, duration=0.1)
     for k in ("thrust", "lift", "moment", "tip_displacement", "snap_p"):
         np.testing.assert_array_equal(a[k], b[k])
+
+
+def test_wet_mode_swings_at_its_wet_frequency():
+    """Start the coupled system in its first wet mode, no load: x(t) = x0 cos(w t). After half
+    a wet period it is -x0, after a whole one x0 again (Newmark's period error (w dt)^2 / 12
+    is 1e-4 at 200 steps a period). A check of the time-stepping operators in water against
+    the eigen-solver."""
+    _, s = built(((0.8, 0), (0.6, 90)), COARSE)
+    r = modal.solve_water(s, 1)
+    ops = dyn.coupled_operators(s)
+    x0 = np.concatenate([r.u[:, 0], r.p[:, 0] / ops.scaling.s])
+    period = 1.0 / r.frequency[0]
+    n = 200
+    integ = dyn.Integrator(ops.M, ops.C, ops.K, period / n, dyn.AlphaParameters.newmark())
+    x, v = x0.copy(), np.zeros_like(x0)
+    a = dyn.initial_acceleration(s, ops, x, v, np.zeros_like(x0))
+    zero = np.zeros_like(x0)
+    ix, iy = s.tip_dofs()
+    tip = [x[iy]]
+    for _ in range(n):
+        x, v, a = integ.step(x, v, a, zero)
+        tip.append(x[iy])
+    tip = np.array(tip) / tip[0]
+    assert tip[n // 2] == pytest.approx(-1.0, abs=2e-3)
+    assert tip[n] == pytest.approx(1.0, abs=2e-3)
+    np.testing.assert_allclose(tip, np.cos(2 * np.pi * np.arange(n + 1) / n), atol=3e-3)
