@@ -241,6 +241,7 @@ def test_wet_mode_swings_at_its_wet_frequency():
         x, v, a = integ.step(x, v, a, zero)
         tip.append(x[iy])
     tip = np.array(tip) / tip[0]
-    assert tip[n // 2] == pytest.approx(-1.0, abs=2e-3)
-    assert tip[n] == pytest.approx(1.0, abs=2e-3)
-    np.testing.assert_allclose(tip, np.cos(2 * np.pi * np.arange(n + 1) / n), atol=3e-3)
+    # Phase error after one period: 2 pi (w dt)^2 / 12 = 5.2e-4 rad; bounds at twice that.
+    assert tip[n // 2] == pytest.approx(-1.0, abs=1e-3)
+    assert tip[n] == pytest.approx(1.0, abs=1e-3)
+    np.testing.assert_allclose(tip, np.cos(2 * np.pi * np.arange(n + 1) / n), atol=1e-3)
