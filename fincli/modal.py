@@ -71,6 +71,11 @@ def _fix_sign(u: np.ndarray) -> np.ndarray:
     return u * _signs(u)
 
 
+def _not_converged(what: str, exc: sla.ArpackNoConvergence, k: int) -> SolverError:
+    return SolverError(f"{what} eigen-solve did not converge ({len(exc.eigenvalues)} of {k} eigenvalues); "
+                       "hint: ask for fewer modes (modal.modes)")
+
+
 def _check_modes(sys_: System, k: int) -> None:
     if k > sys_.n_u - 2:
         raise SolverError(f"{k} modes asked for, but the model has only {sys_.n_u} fin dofs")
@@ -87,7 +92,7 @@ def solve_vacuum(sys_: System, k: int) -> ModalResult:
         mu, u = sla.eigsh(sys_.M, k=k, M=sys_.K, Minv=op, which="LA", v0=_start_vector(sys_.n_u),
                           tol=1e-12)
     except sla.ArpackNoConvergence as exc:
-        raise SolverError(f"vacuum eigen-solve did not converge ({len(exc.eigenvalues)} of {k} modes)") from None
+        raise _not_converged("vacuum", exc, k) from None
     omega2 = 1.0 / mu
     order = np.argsort(omega2)
     omega2, u = omega2[order], u[:, order]
@@ -186,7 +191,7 @@ def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
         nu, X = sla.eigs(op, k=k, which="LM", v0=_start_vector(n), tol=1e-12,
                          ncv=min(n - 1, max(2 * k + 4, 20)))
     except sla.ArpackNoConvergence as exc:
-        raise SolverError(f"water eigen-solve did not converge ({len(exc.eigenvalues)} of {k} modes)") from None
+        raise _not_converged("water", exc, k) from None
     lam = sigma + 1.0 / nu
     if np.any(np.abs(lam.imag) > 1e-6 * np.abs(lam.real)) or np.any(lam.real <= 0):
         bad = lam[np.argmax(np.abs(lam.imag) / np.abs(lam))]
@@ -246,7 +251,7 @@ def solve_water_damped(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResu
         nu, Z = sla.eigs(op, k=want, which="LM", v0=_start_vector(2 * n), tol=1e-12,
                          ncv=min(2 * n - 1, max(2 * want + 2, 30)))
     except sla.ArpackNoConvergence as exc:
-        raise SolverError(f"damped water eigen-solve did not converge ({len(exc.eigenvalues)} of {want})") from None
+        raise _not_converged("damped water", exc, want) from None
     lam = sigma + 1.0 / nu
     keep = np.flatnonzero(lam.imag >= -1e-9 * np.abs(lam))       # one of each pair
     keep = keep[np.argsort(np.abs(lam[keep]))][:k]
@@ -314,7 +319,7 @@ def solve_incompressible(sys_: System, k: int) -> ModalResult:
     try:
         mu, u = sla.eigsh(madd, k=k, M=sys_.K, Minv=kinv, which="LA", v0=_start_vector(n), tol=1e-12)
     except sla.ArpackNoConvergence as exc:
-        raise SolverError(f"added-mass eigen-solve did not converge ({len(exc.eigenvalues)} of {k} modes)") from None
+        raise _not_converged("added-mass", exc, k) from None
     omega2 = 1.0 / mu
     order = np.argsort(omega2)
     omega2, u = omega2[order], u[:, order]
