@@ -118,22 +118,19 @@ def main():
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
           f"numpy {np.__version__}, scipy {scipy.__version__}")
     print()
-    cols = [("fin_size [mm]", lambda r: f"{r['fin_size'] * 1e3:.3f}"), ("u dofs", lambda r: f"{r['n_u']}"),
-            ("p dofs", lambda r: f"{r['n_p']}"), ("nnz", lambda r: f"{r['nnz']}"),
-            ("LU fill", lambda r: f"{r['lu_fill']}"),
-            ("mesh [s]", lambda r: f"{r['mesh']:.3f}"), ("mesh reuse [s]", lambda r: f"{r['mesh_reuse']:.3f}"),
-            ("assembly [s]", lambda r: f"{r['assembly']:.3f}"), ("ordering [s]", lambda r: f"{r['ordering']:.3f}"),
-            ("LU [s]", lambda r: f"{r['lu']:.3f}"),
-            ("back-subst. [s]", lambda r: f"{r['solve']:.4f}"),
-            ("eig vacuum [s]", lambda r: f"{r['eig_vacuum']:.3f}"), ("eig water [s]", lambda r: f"{r['eig_water']:.3f}"),
-            ("eig water-incomp. [s]", lambda r: f"{r['eig_incompressible']:.3f}"),
-            ("step LU [s]", lambda r: f"{r['step_lu']:.3f}"), ("step back-subst. [s]", lambda r: f"{r['step_solve']:.4f}"),
-            ("time step [s]", lambda r: f"{r['step']:.4f}"), ("peak memory [MB]", lambda r: f"{r['peak_rss_mb']:.0f}"),
-            ("total [s]", lambda r: f"{r['total']:.2f}"),
-            ("ratio assembly / LU (<= 0.3)", lambda r: f"{r['assembly'] / r['lu']:.2f}"),
-            ("ratio water eig / LU (<= 1.5)", lambda r: f"{r['eig_water'] / r['lu']:.2f}"),
-            ("ratio step / back-subst. (<= 1.3)", lambda r: f"{r['step'] / r['step_solve']:.2f}"),
-            ("water f1 [Hz]", lambda r: f"{r['f_water'][0]:.5f}")]
+    fields = [("u dofs", "n_u", "d"), ("p dofs", "n_p", "d"), ("nnz", "nnz", "d"), ("LU fill", "lu_fill", "d"),
+              ("mesh [s]", "mesh", ".3f"), ("mesh reuse [s]", "mesh_reuse", ".3f"),
+              ("assembly [s]", "assembly", ".3f"), ("ordering [s]", "ordering", ".3f"), ("LU [s]", "lu", ".3f"),
+              ("back-subst. [s]", "solve", ".4f"), ("eig vacuum [s]", "eig_vacuum", ".3f"),
+              ("eig water [s]", "eig_water", ".3f"), ("eig water-incomp. [s]", "eig_incompressible", ".3f"),
+              ("step LU [s]", "step_lu", ".3f"), ("step back-subst. [s]", "step_solve", ".4f"),
+              ("time step [s]", "step", ".4f"), ("peak memory [MB]", "peak_rss_mb", ".0f"), ("total [s]", "total", ".2f")]
+    cols = [("fin_size [mm]", lambda r: f"{r['fin_size'] * 1e3:.3f}")]
+    cols += [(label, lambda r, k=key, f=fmt: format(r[k], f)) for label, key, fmt in fields]
+    cols += [("ratio assembly / LU (<= 0.3)", lambda r: f"{r['assembly'] / r['lu']:.2f}"),
+             ("ratio water eig / LU (<= 1.5)", lambda r: f"{r['eig_water'] / r['lu']:.2f}"),
+             ("ratio step / back-subst. (<= 1.3)", lambda r: f"{r['step'] / r['step_solve']:.2f}"),
+             ("water f1 [Hz]", lambda r: f"{r['f_water'][0]:.5f}")]
     w = max(len(c) for c, _ in cols)
     print(f"{'':<{w}}  " + "  ".join(f"{'level ' + str(i):>12}" for i in range(len(rows))))
     for name, fmt in cols:
