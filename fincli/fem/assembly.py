@@ -92,11 +92,6 @@ def _p2_mass_elements(nodes, tri6, rho) -> np.ndarray:
     return (rho * np.abs(det))[:, None, None] * Me0[None]
 
 
-def p2_scalar_mass(nodes, tri6, rho) -> sp.csr_matrix:
-    """int rho phi psi dx over P2 scalar functions, rho (ne,) per element."""
-    return _scatter(_p2_mass_elements(nodes, tri6, rho), tri6, tri6, (len(nodes), len(nodes)))
-
-
 def vector_mass(nodes, tri6, rho, dof_map=None) -> sp.csr_matrix:
     """M = int rho v . u dx, P2 vector: the scalar mass on each component (dof 2 k + c)."""
     Me = _p2_mass_elements(nodes, tri6, rho)
