@@ -154,7 +154,7 @@ def quasi_static_state(sys_: System, ops: CoupledOperators, motion: Motion, t0: 
 
     K_g is block upper triangular: H p = f_p first, then K u = f_s - C p.
     """
-    luK, luH = factorize(sys_.K, sys_.order("u")), factorize(sys_.H, sys_.order("p"))
+    luK, luH = sys_.factor("K"), sys_.factor("H")
     sc = ops.scaling
 
     def static(coef):
@@ -176,8 +176,8 @@ def initial_acceleration(sys_: System, ops: CoupledOperators, x, v, f):
     if ops.C is not None:
         rhs -= ops.C @ v
     nu, sc = ops.n_u, ops.scaling
-    a_u = factorize(sys_.M, sys_.order("u")).solve(rhs[:nu])
-    a_q = factorize(sys_.Q, sys_.order("p")).solve((rhs[nu:] + sc.r * (sys_.C.T @ a_u)) / (sc.r * sc.s))
+    a_u = sys_.factor("M").solve(rhs[:nu])
+    a_q = sys_.factor("Q").solve((rhs[nu:] + sc.r * (sys_.C.T @ a_u)) / (sc.r * sc.s))
     return np.concatenate([a_u, a_q])
 
 
@@ -246,6 +246,7 @@ def run(sys_: System, duration: float | None = None, time_step: float | None = N
         n = ops.K.shape[0]
         x, v = np.zeros(n), np.zeros(n)
     a = initial_acceleration(sys_, ops, x, v, ops.load(sys_, motion.load_coefficients(0.0)))
+    sys_.drop_factors()   # the start's factors are not needed while stepping
     tm["setup"] = time.perf_counter() - t0
 
     nu, s = sys_.n_u, ops.scaling.s

@@ -20,6 +20,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
+from .fem import arnoldi
 from .fem.ordering import LU
 from .system import System
 
@@ -43,6 +44,7 @@ class ModalResult:
     damping_ratio: np.ndarray | None = None   # (k,) absorbing pool sides only
     u_imag: np.ndarray | None = None          # imaginary parts of damped mode shapes
     p_imag: np.ndarray | None = None
+    applications: int | None = None           # operator applications (back-substitutions)
 
     @property
     def frequency(self) -> np.ndarray:
@@ -81,18 +83,46 @@ def _check_modes(sys_: System, k: int) -> None:
         raise SolverError(f"{k} modes asked for, but the model has only {sys_.n_u} fin dofs")
 
 
+def _largest(apply, n: int, k: int, what: str) -> tuple[np.ndarray, np.ndarray, int]:
+    """The k largest-magnitude eigenpairs of a shift-invert operator: real values and real
+    vectors (each column rotated so that its largest entry is real), and the number of
+    operator applications. Unrestarted Arnoldi (`fem.arnoldi`), ARPACK when that does not
+    converge in its basis. A complex value is an error of the model."""
+    v0 = _start_vector(n)
+    found = arnoldi.largest(apply, v0, k)
+    if found is not None and len(found.values) == k:
+        nu, X, count = found.values, found.vectors, found.applications
+    else:
+        calls = [0]
+
+        def counted(x):
+            calls[0] += 1
+            return apply(x)
+
+        op = sla.LinearOperator((n, n), matvec=counted, dtype=float)
+        try:
+            nu, X = sla.eigs(op, k=k, which="LM", v0=v0, tol=1e-12, ncv=min(n - 1, max(2 * k + 4, 20)))
+        except sla.ArpackNoConvergence as exc:
+            raise _not_converged(what, exc, k) from None
+        count = calls[0] + (found.applications if found is not None else 0)
+    if np.any(np.abs(nu.imag) > 1e-6 * np.abs(nu.real)):
+        bad = 1.0 / nu[np.argmax(np.abs(nu.imag) / np.abs(nu))]
+        raise SolverError(f"{what} eigen-solve gave a complex eigenvalue omega^2 = {bad:.6g}: "
+                          "the coupled model is not right")
+    idx = np.argmax(np.abs(X), axis=0)
+    X = (X * np.exp(-1j * np.angle(X[idx, np.arange(X.shape[1])]))).real
+    return nu.real, X, count
+
+
 def solve_vacuum(sys_: System, k: int) -> ModalResult:
-    """Lowest k modes of K u = omega^2 M u, mass-normalised (u^T M u = 1)."""
+    """Lowest k modes of K u = omega^2 M u, mass-normalised (u^T M u = 1): the largest
+    mu = 1 / omega^2 of K^-1 M."""
     _check_modes(sys_, k)
     t0 = time.perf_counter()
-    lu = factorize(sys_.K, sys_.order("u"))
+    lu = sys_.factor("K")
     t1 = time.perf_counter()
-    op = sla.LinearOperator(sys_.K.shape, matvec=lu.solve, dtype=float)
-    try:
-        mu, u = sla.eigsh(sys_.M, k=k, M=sys_.K, Minv=op, which="LA", v0=_start_vector(sys_.n_u),
-                          tol=1e-12)
-    except sla.ArpackNoConvergence as exc:
-        raise _not_converged("vacuum", exc, k) from None
+    M = sys_.M
+    mu, u, count = _largest(lambda x: lu.solve(M @ x), sys_.n_u, k, "vacuum")
     omega2 = 1.0 / mu
     order = np.argsort(omega2)
     omega2, u = omega2[order], u[:, order]
@@ -102,22 +132,23 @@ def solve_vacuum(sys_: System, k: int) -> ModalResult:
     t2 = time.perf_counter()
     _check_residuals("vacuum", res)
     return ModalResult("vacuum", omega2, u, None, np.ones(k), res,
-                       {"factorize": t1 - t0, "eigensolve": t2 - t1})
+                       {"factorize": t1 - t0, "eigensolve": t2 - t1}, applications=count)
 
 
 def backward_error(A, B, X: np.ndarray, lam: np.ndarray) -> np.ndarray:
     """Normwise backward error of eigenpairs: ||A x - lam B x|| / ((||A|| + |lam| ||B||) ||x||).
 
-    1-norms of the matrices; for B a callable, B(X) gives the products and bnorm its norm.
+    1-norms of the matrices; A or B may instead be a callable X -> product with a `norm`.
     """
-    AX = A @ X
+    AX = A(X) if callable(A) else A @ X
     BX = B(X) if callable(B) else B @ X
-    bnorm = _norm1(B) if not callable(B) else B.norm
     return np.linalg.norm(AX - BX * lam, axis=0) / (
-        (_norm1(A) + np.abs(lam) * bnorm) * np.linalg.norm(X, axis=0))
+        (_norm1(A) + np.abs(lam) * _norm1(B)) * np.linalg.norm(X, axis=0))
 
 
 def _norm1(A) -> float:
+    if callable(A):
+        return A.norm
     return float(abs(A).sum(axis=0).max())
 
 
@@ -155,6 +186,27 @@ def coupled_blocks(sys_: System, sc: CoupledScaling):
     return A, B
 
 
+def coupled_products(sys_: System, sc: CoupledScaling):
+    """The products X -> A X and X -> B X of `coupled_blocks`, block by block, with their
+    1-norms (`norm`), for residuals without assembling the coupled matrices."""
+    K, M, H, Q, C = sys_.K, sys_.M, sys_.H, sys_.Q, sys_.C.tocsr()
+    CT = C.T.tocsr()
+    nu, s, rs = sys_.n_u, sc.s, sc.r * sc.s
+
+    def A(X):
+        return np.concatenate([K @ X[:nu] + s * (C @ X[nu:]), rs * (H @ X[nu:])])
+
+    def B(X):
+        return np.concatenate([M @ X[:nu], rs * (Q @ X[nu:]) - sc.r * (CT @ X[:nu])])
+
+    def colsum(a):
+        return np.asarray(abs(a).sum(axis=0)).ravel()
+
+    A.norm = float(max(colsum(K).max(), (s * colsum(C) + rs * colsum(H)).max()))
+    B.norm = float(max((colsum(M) + sc.r * colsum(CT)).max(), rs * colsum(Q).max()))
+    return A, B
+
+
 def coupled_damping(sys_: System, sc: CoupledScaling, mass: float = 0.0, stiffness: float = 0.0):
     """Scaled C_g = [mass M + stiffness K, 0; 0, rsB] (Rayleigh on the fin, absorbing sides on
     the water), or None when there is no damping at all."""
@@ -170,9 +222,10 @@ def coupled_damping(sys_: System, sc: CoupledScaling, mass: float = 0.0, stiffne
 def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
     """Lowest k modes of the coupled fin/water pencil by shift-invert Arnoldi.
 
-    OP = (A - sigma B)^-1 B with sigma = -(2 pi shift_hz)^2: below every mode (all omega^2
-    are positive), so A - sigma B stays regular even with all pool sides rigid, and the
-    modes nearest sigma are the lowest; nu = 1 / (omega^2 - sigma).
+    OP = (A - sigma B)^-1 B, nu = 1 / (omega^2 - sigma): the modes nearest sigma are the
+    lowest. With a free pool side H is regular and sigma = 0, where A is block triangular;
+    with every side rigid H is singular (the pressure level), and sigma = -(2 pi shift_hz)^2,
+    below every mode, keeps A - sigma B regular at the price of an LU of the coupled matrix.
     """
     if not sys_.has_water:
         raise SolverError("the system was assembled without water")
@@ -181,29 +234,35 @@ def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
     _check_modes(sys_, k)
     t0 = time.perf_counter()
     sc = CoupledScaling.of(sys_)
-    A, B = coupled_blocks(sys_, sc)
-    sigma = -(TWO_PI * shift_hz) ** 2
-    lu = factorize(A - sigma * B, sys_.order("coupled"))
+    nu_, n = sys_.n_u, sys_.n_u + sys_.n_p
+    if _pressure_fixed(sys_):
+        # sigma = 0: A = [K sC; 0 rsH] is block upper triangular, so OP = A^-1 B needs only the
+        # factors of K and H (shared with the other media), not an LU of the coupled matrix.
+        sigma = 0.0
+        luK, luH = sys_.factor("K"), sys_.factor("H")
+        M, Q, C, CT, s = sys_.M, sys_.Q, sys_.C.tocsr(), sys_.C.T.tocsr(), sc.s
+
+        def apply(x):
+            xu, xq = x[:nu_], x[nu_:]
+            b = luH.solve(Q @ xq - (CT @ xu) / s)
+            return np.concatenate([luK.solve(M @ xu - s * (C @ b)), b])
+        A, B = coupled_products(sys_, sc)
+    else:
+        A, B = coupled_blocks(sys_, sc)
+        sigma = -(TWO_PI * shift_hz) ** 2
+        lu = factorize(A - sigma * B, sys_.order("coupled"))
+        Bc = B.tocsr()
+
+        def apply(x):
+            return lu.solve(Bc @ x)
     t1 = time.perf_counter()
-    n = A.shape[0]
-    op = sla.LinearOperator((n, n), matvec=lambda x: lu.solve(B @ x), dtype=float)
-    try:
-        nu, X = sla.eigs(op, k=k, which="LM", v0=_start_vector(n), tol=1e-12,
-                         ncv=min(n - 1, max(2 * k + 4, 20)))
-    except sla.ArpackNoConvergence as exc:
-        raise _not_converged("water", exc, k) from None
+    nu, X, count = _largest(apply, n, k, "water")
     lam = sigma + 1.0 / nu
-    if np.any(np.abs(lam.imag) > 1e-6 * np.abs(lam.real)) or np.any(lam.real <= 0):
-        bad = lam[np.argmax(np.abs(lam.imag) / np.abs(lam))]
-        raise SolverError(f"water eigen-solve gave a complex or negative eigenvalue "
-                          f"omega^2 = {bad:.6g}: the coupled model is not right")
-    # Real eigenvectors: rotate each column so that its largest entry is real.
-    idx = np.argmax(np.abs(X), axis=0)
-    X = X * np.exp(-1j * np.angle(X[idx, np.arange(k)]))
-    X = X.real
-    omega2 = lam.real
-    order = np.argsort(omega2)
-    omega2, X = omega2[order], X[:, order]
+    if np.any(lam <= 0):
+        raise SolverError(f"water eigen-solve gave a negative eigenvalue omega^2 = {lam.min():.6g}: "
+                          "the coupled model is not right")
+    order = np.argsort(lam)
+    omega2, X = lam[order], X[:, order]
     res = backward_error(A, B, X, omega2)
     nu_ = sys_.n_u
     u, p = X[:nu_], sc.s * X[nu_:]
@@ -215,7 +274,12 @@ def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
     t2 = time.perf_counter()
     _check_residuals("water", res)
     return ModalResult("water", omega2, u, p, fin_energy_fraction(sys_, u, p), res,
-                       {"factorize": t1 - t0, "eigensolve": t2 - t1})
+                       {"factorize": t1 - t0, "eigensolve": t2 - t1}, applications=count)
+
+
+def _pressure_fixed(sys_: System) -> bool:
+    """A free pool side (p = 0) makes H regular."""
+    return any(v == "free" for v in sys_.case.pool.boundaries.values())
 
 
 def solve_water_damped(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
@@ -305,21 +369,16 @@ def solve_incompressible(sys_: System, k: int) -> ModalResult:
     """
     if not sys_.has_water:
         raise SolverError("the system was assembled without water")
-    if not any(v == "free" for v in sys_.case.pool.boundaries.values()):
+    if not _pressure_fixed(sys_):
         raise SolverError("water-incompressible needs a free pool side (p = 0) to fix the pressure level")
     _check_modes(sys_, k)
     t0 = time.perf_counter()
-    luK = factorize(sys_.K, sys_.order("u"))
-    luH = factorize(sys_.H, sys_.order("p"))
+    luK, luH = sys_.factor("K"), sys_.factor("H")
     t1 = time.perf_counter()
     C, CT, M = sys_.C, sys_.C.T.tocsr(), sys_.M
     n = sys_.n_u
     madd = sla.LinearOperator((n, n), matvec=lambda x: M @ x + C @ luH.solve(CT @ x), dtype=float)
-    kinv = sla.LinearOperator((n, n), matvec=luK.solve, dtype=float)
-    try:
-        mu, u = sla.eigsh(madd, k=k, M=sys_.K, Minv=kinv, which="LA", v0=_start_vector(n), tol=1e-12)
-    except sla.ArpackNoConvergence as exc:
-        raise _not_converged("added-mass", exc, k) from None
+    mu, u, count = _largest(lambda x: luK.solve(madd @ x), n, k, "added-mass")
     omega2 = 1.0 / mu
     order = np.argsort(omega2)
     omega2, u = omega2[order], u[:, order]
@@ -334,7 +393,7 @@ def solve_incompressible(sys_: System, k: int) -> ModalResult:
     t2 = time.perf_counter()
     _check_residuals("water-incompressible", res)
     return ModalResult("water-incompressible", omega2, u, p, np.ones(k), res,
-                       {"factorize": t1 - t0, "eigensolve": t2 - t1})
+                       {"factorize": t1 - t0, "eigensolve": t2 - t1}, applications=count)
 
 
 SOLVERS = {"vacuum": solve_vacuum, "water": solve_water, "water-incompressible": solve_incompressible}

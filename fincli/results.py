@@ -152,6 +152,8 @@ class ResultWriter:
             _dataset(g, "p_imag", sys_.expand_p(res.p_imag), "Pa", True)
         for k, v in res.timings.items():
             g.attrs[f"time_{k}"] = v
+        if res.applications is not None:
+            g.attrs["operator_applications"] = res.applications
 
     def dynamic(self, out: dict, summary: dict, attrs: dict):
         g = self.f.create_group("dynamic")

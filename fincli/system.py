@@ -47,6 +47,7 @@ class System:
     fp_basis: np.ndarray = field(default=None)      # (4, np) water loads of the same fields
     force_rows: np.ndarray = field(default=None)    # (3, np): thrust-frame R_x, R_y, M_z rows
     _orders: dict = field(default_factory=dict, repr=False)
+    _factors: dict = field(default_factory=dict, repr=False)
 
     @property
     def n_u(self) -> int:
@@ -94,6 +95,19 @@ class System:
                 pattern, nodes = self.K, unode
             self.set_order(ordering.nested_dissection(pattern, nodes))
         return self._orders[which]
+
+    def factor(self, name: str) -> ordering.LU:
+        """The sparse LU of K, M (fin) or H, Q (water), in the nested-dissection order, made
+        once and shared: the vacuum, water and added-mass eigen-solves and the quasi-static
+        start all factorise K."""
+        if name not in self._factors:
+            block = "u" if name in ("K", "M") else "p"
+            self._factors[name] = ordering.LU(getattr(self, name), self.order(block))
+        return self._factors[name]
+
+    def drop_factors(self) -> None:
+        """Free the shared factorisations (the next `factor` makes them again)."""
+        self._factors.clear()
 
     def tip_dofs(self) -> tuple[int, int]:
         """Reduced indices of the tip's (x, y) displacement."""

@@ -130,6 +130,42 @@ def test_eigenpairs_have_small_backward_error_and_are_reproducible(wet_2ply):
     np.testing.assert_array_equal(again.u, w.u)
 
 
+def test_water_modes_do_not_depend_on_the_operator(wet_2ply, monkeypatch):
+    """With a free pool side the water solve uses sigma = 0, where the coupled matrix is block
+    triangular (factors of K and H only); with every side rigid it needs sigma < 0 and an LU
+    of the coupled matrix. Forced onto the second path, the same pool gives the same modes,
+    within the precision of the lowest ones (see the energy test above); and ARPACK in place
+    of the unrestarted Arnoldi gives them too."""
+    s, w, _, _ = wet_2ply
+    monkeypatch.setattr(modal, "_pressure_fixed", lambda sys_: False)
+    shifted = modal.solve_water(s, 8)
+    monkeypatch.undo()
+    np.testing.assert_allclose(shifted.frequency, w.frequency, rtol=1e-6)
+    np.testing.assert_allclose(shifted.fin_energy_fraction, w.fin_energy_fraction, atol=1e-6)
+    monkeypatch.setattr(modal.arnoldi, "largest", lambda *a, **k: None)
+    arpack = modal.solve_water(s, 8)
+    np.testing.assert_allclose(arpack.frequency, w.frequency, rtol=1e-6)
+    assert arpack.applications > w.applications
+
+
+def test_unrestarted_arnoldi_finds_the_largest_eigenvalues():
+    """A non-normal matrix S diag(lam) S^-1 with lam = 1/k^2 (a shift-invert spectrum)."""
+    from fincli.fem import arnoldi
+
+    rng = np.random.default_rng(4)
+    n = 300
+    lam = 1.0 / np.arange(1, n + 1) ** 2
+    S = np.eye(n) + 0.3 * rng.standard_normal((n, n)) / np.sqrt(n)
+    A = S @ np.diag(lam) @ np.linalg.inv(S)
+    r = arnoldi.largest(lambda x: A @ x, rng.standard_normal(n), 6)
+    np.testing.assert_allclose(np.sort(r.values.real)[::-1], lam[:6], rtol=1e-9)
+    assert np.all(r.residual < 1e-9)
+    for j in range(6):     # each vector is an eigenvector: A x = theta x
+        x = r.vectors[:, j]
+        assert np.linalg.norm(A @ x - r.values[j] * x) < 1e-9 * abs(r.values[j])
+    assert arnoldi.largest(lambda x: A @ x, rng.standard_normal(n), 6, max_dim=8) is None
+
+
 def test_too_many_modes_is_an_error():
     _, s = built(((0.8, 90),), water=False)
     with pytest.raises(modal.SolverError, match="modes"):
