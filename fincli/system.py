@@ -21,7 +21,7 @@ import scipy.sparse as sp
 from .config import Case
 from .fem import assembly as asm
 from .fem import ordering
-from .fem.elements import p2_nodes
+from .fem.elements import p2_nodes, unique_inverse
 from .geometry import Mesh
 from .materials import plane_matrix
 
@@ -46,6 +46,7 @@ class System:
     C: sp.csr_matrix = field(default=None)
     fp_basis: np.ndarray = field(default=None)      # (4, np) water loads of the same fields
     force_rows: np.ndarray = field(default=None)    # (3, np): thrust-frame R_x, R_y, M_z rows
+    graph: sp.csr_matrix = field(default=None, repr=False)   # node adjacency: fin nodes, then pressure nodes
     _orders: dict = field(default_factory=dict, repr=False)
     _factors: dict = field(default_factory=dict, repr=False)
 
@@ -87,13 +88,8 @@ class System:
         """Fill-reducing dof permutation for "coupled" ([u; p] dofs), "u" or "p" matrices:
         one nested dissection of the node graph, restricted to each block (cached)."""
         if not self._orders:
-            unode = np.unique(self.u_free // 2, return_inverse=True)[1]
-            if self.has_water:
-                pattern = sp.bmat([[self.K, self.C], [self.C.T, self.H]], format="csr")
-                nodes = np.concatenate([unode, unode.max() + 1 + np.arange(self.n_p)])
-            else:
-                pattern, nodes = self.K, unode
-            self.set_order(ordering.nested_dissection(pattern, nodes))
+            node_of_dof = np.concatenate([np.arange(self.n_u) // 2, self.n_u // 2 + np.arange(self.n_p)])
+            self.set_order(ordering.nested_dissection(self.graph, node_of_dof))
         return self._orders[which]
 
     def factor(self, name: str) -> ordering.LU:
@@ -148,24 +144,25 @@ def assemble(case: Case, mesh: Mesh, water: bool = True, stiffness_factor: float
 
     x_root = case.fin.root[0]
     tol = 1e-6 * case.fin.length
-    fixed_nodes = np.flatnonzero(np.abs(u_nodes[:, 0] - x_root) < tol) if clamp else np.zeros(0, int)
-    fixed = np.zeros(2 * len(u_nodes), bool)
-    fixed[2 * fixed_nodes] = fixed[2 * fixed_nodes + 1] = True
-    u_free = np.flatnonzero(~fixed)
-    u_map = asm.reduced_numbering(len(fixed), u_free)
+    clamped = (np.abs(u_nodes[:, 0] - x_root) < tol) if clamp else np.zeros(len(u_nodes), bool)
+    free_nodes = np.flatnonzero(~clamped)
+    u_free = np.stack([2 * free_nodes, 2 * free_nodes + 1], axis=1).ravel()
+    node_map = asm.reduced_numbering(len(u_nodes), free_nodes)
+    pattern = asm.Pattern(tri6, len(u_nodes), node_map)
 
     Ds, rhos = ply_matrices(case)
-    K = asm.elasticity_stiffness(u_nodes, tri6, stiffness_factor * Ds[ply_of - 1], u_map)
+    K = asm.elasticity_stiffness(u_nodes, tri6, stiffness_factor * Ds[ply_of - 1], pattern=pattern)
     # f_s = int rho F . v for the four linear fields (exact: they lie in the P2 space).
     fs_basis = asm.p2_mass_times_field(u_nodes, tri6, rhos[ply_of - 1],
                                        field_values(u_nodes, case.fin.pivot))[:, u_free]
-    M = asm.vector_mass(u_nodes, tri6, rhos[ply_of - 1], u_map)
+    M = asm.vector_mass(u_nodes, tri6, rhos[ply_of - 1], pattern=pattern)
 
     x_tip = case.fin.root[0] + case.fin.length
     y_tip = case.fin.root[1] + case.fin.layers[0].thickness / 2
     tip = int(np.argmin(np.hypot(u_nodes[:, 0] - x_tip, u_nodes[:, 1] - y_tip)))
 
     sys_ = System(case, mesh, u_nodes, tri6, ply_of, u_free, K, M, fs_basis, tip)
+    sys_.graph = pattern.graph()
     if water:
         _assemble_water(sys_, verts, vedges)
     return sys_
@@ -184,7 +181,7 @@ def _assemble_water(s: System, verts: np.ndarray, vedges: np.ndarray) -> None:
     case, mesh = s.case, s.mesh
     rho0, c0 = case.water_density, case.sound_speed
     wtri_g = mesh.triangles[mesh.region == 0]
-    p_vertices, wtri = np.unique(wtri_g.ravel(), return_inverse=True)
+    p_vertices, wtri = unique_inverse(wtri_g.ravel())
     wtri = wtri.reshape(-1, 3)
     p_points = mesh.points[p_vertices]
     npn = len(p_vertices)
@@ -204,8 +201,9 @@ def _assemble_water(s: System, verts: np.ndarray, vedges: np.ndarray) -> None:
     p_free = np.flatnonzero(~dirichlet)
     p_map = asm.reduced_numbering(npn, p_free)
     geo = asm.p1_gradients(p_points, wtri)
-    H = asm.p1_laplace(p_points, wtri, 1.0 / rho0, p_map, geo)
-    Q = asm.p1_mass(p_points, wtri, 1.0 / (rho0 * c0 ** 2), p_map, geo)
+    pattern = asm.Pattern(wtri, npn, p_map)
+    H = asm.p1_laplace(p_points, wtri, 1.0 / rho0, geo=geo, pattern=pattern)
+    Q = asm.p1_mass(p_points, wtri, 1.0 / (rho0 * c0 ** 2), geo=geo, pattern=pattern)
     B = None
     if absorbing:
         B = asm.p1_edge_mass(p_points, np.concatenate(absorbing), 1.0 / (rho0 * c0), p_map)
@@ -239,6 +237,10 @@ def _assemble_water(s: System, verts: np.ndarray, vedges: np.ndarray) -> None:
     centroids = p_points[wtri].mean(axis=1)
     fp_basis = asm.p1_grad_dot_field(p_points, wtri, field_values(centroids, case.fin.pivot), geo)
 
+    # The node graph of the coupled matrix: fin, water, and the interface between them.
+    Cn = C.tocoo()
+    link = sp.csr_matrix((np.ones(Cn.nnz), (Cn.row // 2, Cn.col)), shape=(s.n_u // 2, len(p_free)))
+    s.graph = sp.bmat([[s.graph, link], [link.T, pattern.graph()]], format="csr")
     s.p_vertices, s.p_free = p_vertices, p_free
     s.H, s.Q, s.B, s.C = H, Q, B, C
     s.fp_basis = fp_basis[:, p_free]

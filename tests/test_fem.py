@@ -124,3 +124,85 @@ def test_p2_eigenvalue_converges_at_h4_on_a_smooth_problem():
     rate = np.polyfit(np.log(1.0 / np.array(ns)), np.log(err), 1)[0]
     assert rate > 3.5, (err, rate)
     assert err[-1] < 1e-4
+
+
+def _textbook_stiffness(nodes, tri6, D):
+    """K_e = sum_q w_q |J| B_q^T D B_q with the strain matrix B built entry by entry: the
+    reference the assembled stiffness (reference tensors, one matrix product) must equal."""
+    from fincli.fem.elements import affine_jacobians, inverse_2x2, triangle_rule
+
+    xi, w = triangle_rule(2)
+    _, dN = p2_shape(xi)
+    J, det = affine_jacobians(nodes, tri6[:, :3])
+    Jinv = inverse_2x2(J, det)
+    Ke = np.zeros((len(tri6), 12, 12))
+    for q in range(len(w)):
+        G = np.einsum("kr,erj->ekj", dN[q], Jinv)
+        B = np.zeros((len(tri6), 3, 12))
+        B[:, 0, 0::2], B[:, 1, 1::2] = G[..., 0], G[..., 1]
+        B[:, 2, 0::2], B[:, 2, 1::2] = G[..., 1], G[..., 0]
+        Ke += w[q] * np.abs(det)[:, None, None] * np.einsum("eai,eab,ebj->eij", B, D, B)
+    dofs = np.stack([2 * tri6, 2 * tri6 + 1], axis=2).reshape(len(tri6), -1)
+    n = 2 * len(nodes)
+    rows = np.repeat(dofs, 12, axis=1).ravel()
+    cols = np.tile(dofs, (1, 12)).ravel()
+    return sp.coo_matrix((Ke.ravel(), (rows, cols)), shape=(n, n)).tocsr()
+
+
+def test_stiffness_equals_the_textbook_quadrature_on_distorted_elements():
+    """A fully anisotropic D (shear coupled, different per element) on distorted triangles."""
+    pts, tri = square_mesh(5)
+    rng = np.random.default_rng(3)
+    inner = (pts[:, 0] > 0) & (pts[:, 0] < 1) & (pts[:, 1] > 0) & (pts[:, 1] < 1)
+    pts = pts + inner[:, None] * rng.uniform(-0.07, 0.07, pts.shape)
+    nodes, tri6, _, _ = p2_nodes(pts, tri)
+    A = rng.standard_normal((len(tri6), 3, 3))
+    D = np.einsum("eij,ekj->eik", A, A) + 0.5 * np.eye(3)
+    K = asm.elasticity_stiffness(nodes, tri6, D)
+    ref = _textbook_stiffness(nodes, tri6, D)
+    assert abs(K - ref).max() < 1e-13 * abs(ref).max()
+    assert K.nnz == ref.nnz
+
+
+def test_pattern_assembles_like_coo_with_constrained_nodes():
+    """Scalar, 2 x 2 block and per-component assembly through a Pattern, with some nodes
+    dropped, against COO assembly of the same element matrices and slicing."""
+    pts, tri = square_mesh(4)
+    nodes, tri6, _, _ = p2_nodes(pts, tri)
+    rng = np.random.default_rng(5)
+    nn, ne = len(nodes), len(tri6)
+    keep = np.flatnonzero(rng.random(nn) > 0.2)
+    node_map = asm.reduced_numbering(nn, keep)
+    pat = asm.Pattern(tri6, nn, node_map)
+
+    def coo(vals, rdofs, n):
+        rows = np.repeat(rdofs, rdofs.shape[1], axis=1).ravel()
+        cols = np.tile(rdofs, (1, rdofs.shape[1])).ravel()
+        return sp.coo_matrix((vals.ravel(), (rows, cols)), shape=(n, n)).tocsr()
+
+    S = rng.standard_normal((ne, 6, 6))
+    ref = coo(S, tri6, nn)[keep][:, keep]
+    assert abs(pat.scalar(S) - ref).max() < 1e-14
+    V = rng.standard_normal((2, 2, ne, 6, 6))
+    full = np.einsum("cdeij->eicjd", V).reshape(ne, 12, 12)
+    dofs = np.stack([2 * tri6, 2 * tri6 + 1], axis=2).reshape(ne, -1)
+    kd = np.stack([2 * keep, 2 * keep + 1], axis=1).ravel()
+    ref = coo(full, dofs, 2 * nn)[kd][:, kd]
+    assert abs(pat.vector(V) - ref).max() < 1e-14
+    diag = np.zeros((2, 2, ne, 6, 6))
+    diag[0, 0] = diag[1, 1] = S
+    ref = coo(np.einsum("cdeij->eicjd", diag).reshape(ne, 12, 12), dofs, 2 * nn)[kd][:, kd]
+    got = pat.vector_diagonal(S)
+    assert abs(got - ref).max() < 1e-14
+    assert got.nnz == 2 * pat.nnz                 # no entries between the components
+
+
+def test_unique_inverse_matches_numpy():
+    from fincli.fem.elements import unique_inverse
+
+    rng = np.random.default_rng(2)
+    for keys in (rng.integers(0, 1000, 5000), rng.integers(0, 2 ** 60, 300), np.array([7, 7, 7])):
+        u, inv = unique_inverse(keys)
+        u_ref, inv_ref = np.unique(keys, return_inverse=True)
+        np.testing.assert_array_equal(u, u_ref)
+        np.testing.assert_array_equal(inv, inv_ref.ravel())

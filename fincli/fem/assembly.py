@@ -2,6 +2,12 @@
 
 Each function states the bilinear form it assembles. Displacement dofs are interleaved,
 dof 2 k + c for component c of node k.
+
+Assembly is split the way sparse codes split it: the symbolic part (`Pattern`: the node
+graph of the mesh in CSR and the slot of every element entry in it) and the numeric part
+(element matrices, summed into the slots by one `bincount` per block component). The
+element matrices are products with fixed reference tensors (one matrix product for all the
+elements), the P2 vector matrices are assembled per node pair in 2 x 2 blocks.
 """
 
 from __future__ import annotations
@@ -9,11 +15,66 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from .elements import affine_jacobians, gauss_line, inverse_2x2, p2_edge_shape, p2_shape, triangle_rule
+from .elements import affine_jacobians, gauss_line, inverse_2x2, p2_edge_shape, p2_shape, triangle_rule, unique_inverse
+
+
+class Pattern:
+    """The CSR structure of a matrix summed from element matrices over node tuples.
+
+    conn (ne, a): element nodes; node_map: full -> reduced node number, -1 for a node whose
+    dofs are all constrained (its rows and columns are left out), or None for all nodes.
+    `scalar` assembles one dof per node, `vector` two per node (interleaved) from 2 x 2
+    blocks, `vector_diagonal` two per node from a scalar form acting on each component.
+    """
+
+    def __init__(self, conn: np.ndarray, n_nodes: int, node_map: np.ndarray | None = None):
+        c = conn if node_map is None else node_map[conn]
+        n = n_nodes if node_map is None else int(node_map.max()) + 1
+        a = c.shape[1]
+        rows = np.repeat(c, a, axis=1)               # (ne, a * a): entry (i, j) at i * a + j
+        cols = np.tile(c, (1, a))
+        drop = (rows < 0) | (cols < 0)
+        keys = np.where(drop, n * n, rows.astype(np.int64, copy=False) * n + cols)
+        uniq, slot = unique_inverse(keys)
+        if uniq[-1] == n * n:                        # the dropped entries share the last slot
+            uniq = uniq[:-1]
+        self.n, self.nnz = n, len(uniq)
+        self.slot = slot                             # (ne * a * a,), nnz for a dropped entry
+        idx = np.int32 if 2 * n < 2 ** 31 else np.int64
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(uniq // n, minlength=n))]).astype(idx)
+        self.indices = (uniq % n).astype(idx)
+
+    def graph(self) -> sp.csr_matrix:
+        """The node adjacency (n, n), ones on the pattern."""
+        return sp.csr_matrix((np.ones(self.nnz), self.indices, self.indptr), shape=(self.n, self.n))
+
+    def _sum(self, vals: np.ndarray) -> np.ndarray:
+        return np.bincount(self.slot, np.ravel(vals), minlength=self.nnz + 1)[: self.nnz]
+
+    def scalar(self, vals: np.ndarray) -> sp.csr_matrix:
+        """vals (ne, a, a) -> (n, n)."""
+        return sp.csr_matrix((self._sum(vals), self.indices, self.indptr), shape=(self.n, self.n))
+
+    def vector(self, vals: np.ndarray) -> sp.csr_matrix:
+        """vals (2, 2, ne, a, a), component (c, d) first -> (2n, 2n), dof 2 k + c."""
+        data = np.stack([self._sum(vals[c, d]) for c in range(2) for d in range(2)], axis=1)
+        B = sp.bsr_matrix((data.reshape(-1, 2, 2), self.indices, self.indptr), shape=(2 * self.n, 2 * self.n))
+        return B.tocsr()
+
+    def vector_diagonal(self, vals: np.ndarray) -> sp.csr_matrix:
+        """vals (ne, a, a) of a scalar form -> the form on each component, (2n, 2n), without
+        entries between the components (nor the exact zeros a P2 mass has between a vertex
+        and the midpoints of its edges)."""
+        m = self._sum(vals)
+        zero = np.zeros_like(m)
+        blocks = np.stack([m, zero, zero, m], axis=1).reshape(-1, 2, 2)
+        A = sp.bsr_matrix((blocks, self.indices, self.indptr), shape=(2 * self.n, 2 * self.n)).tocsr()
+        A.eliminate_zeros()
+        return A
 
 
 def reduced_numbering(n: int, free: np.ndarray | None) -> np.ndarray | None:
-    """Map full dof -> reduced dof (-1 for a constrained dof), or None for 'all free'."""
+    """Map full index -> reduced index (-1 for a constrained one), or None for 'all free'."""
     if free is None:
         return None
     m = -np.ones(n, np.int64)
@@ -32,9 +93,9 @@ def _mapped(dofs: np.ndarray, dof_map: np.ndarray | None, n: int) -> tuple[np.nd
 
 def _scatter(vals, rdofs, cdofs, shape, rmap=None, cmap=None) -> sp.csr_matrix:
     """Sum element matrices vals (ne, a, b) with row dofs rdofs (ne, a), column dofs
-    cdofs (ne, b) into CSR. With rmap/cmap (`reduced_numbering`) the dofs are renumbered per
-    element and the constrained ones collected in a dummy last row/column that a slice drops,
-    which is far cheaper than slicing rows and columns out of the assembled matrix."""
+    cdofs (ne, b) into CSR, by COO (for the small interface and side matrices). With
+    rmap/cmap (`reduced_numbering`) the constrained dofs go to a dummy last row/column that a
+    slice drops."""
     r, nr = _mapped(rdofs, rmap, shape[0])
     c, nc = _mapped(cdofs, cmap, shape[1])
     idx = np.int32 if max(nr, nc) < 2 ** 31 - 1 else np.int64
@@ -44,60 +105,51 @@ def _scatter(vals, rdofs, cdofs, shape, rmap=None, cmap=None) -> sp.csr_matrix:
     return A[:nr, :nc] if (rmap is not None or cmap is not None) else A
 
 
-def vector_dofs(tri6: np.ndarray) -> np.ndarray:
-    """(ne, 12) dofs [u0x, u0y, u1x, ...] of P2 vector elements."""
-    return np.stack([2 * tri6, 2 * tri6 + 1], axis=2).reshape(len(tri6), -1)
+# Reference tensors of P2: R[i, j, r, s] = int dN_i/dxi_r dN_j/dxi_s and M0[i, j] = int N_i N_j
+# over the reference triangle (degree 2 and 4 rules: exact).
+_XI2, _W2 = triangle_rule(2)
+_R = np.einsum("q,qir,qjs->ijrs", _W2, p2_shape(_XI2)[1], p2_shape(_XI2)[1]).reshape(36, 4)
+_XI4, _W4 = triangle_rule(4)
+_M0 = np.einsum("q,qi,qj->ij", _W4, p2_shape(_XI4)[0], p2_shape(_XI4)[0])
+_VOIGT = np.array([[0, 2], [2, 1]])     # tensor index pair -> Voigt index (xx, yy, xy)
 
 
-def p2_gradients(nodes, tri6, degree):
-    """Physical gradients (ne, q, 6, 2), weights w |det J| (ne, q) and shape values (q, 6)."""
-    xi, w = triangle_rule(degree)
-    N, dN = p2_shape(xi)
+def elasticity_elements(nodes, tri6, D) -> np.ndarray:
+    """Element matrices of K = int eps(v)^T D eps(u) dx, P2 vector, as (2, 2, ne, 6, 6):
+    [c, d, e, i, j] couples component c of node i with component d of node j.
+
+    With G = dN Jinv (affine elements) the integrand is dN_i Jinv C Jinv^T dN_j, so
+    K_e = |det J| sum_rs R[i, j, r, s] T_e[r, c, s, d], T_e = Jinv C Jinv^T (C the elasticity
+    tensor of D): a 4 x 4 tensor per element and one matrix product for all of them.
+    """
     J, det = affine_jacobians(nodes, tri6[:, :3])
-    Jinv = inverse_2x2(J, det)                    # (ne, 2, 2): dxi_i/dx_j
-    G = np.einsum("qkr,erj->eqkj", dN, Jinv)     # dN_k/dx_j
-    return G, w[None, :] * np.abs(det)[:, None], N
+    Jinv = inverse_2x2(J, det)                              # [e, r, a] = dxi_r/dx_a
+    C = D[:, _VOIGT[:, :, None, None], _VOIGT[None, None, :, :]]   # [e, a, c, b, d]
+    T = np.einsum("era,eacbd,esb->ecdrs", Jinv, C, Jinv, optimize=True) * np.abs(det)[:, None, None, None, None]
+    ne = len(tri6)
+    out = T.transpose(1, 2, 0, 3, 4).reshape(4 * ne, 4) @ _R.T  # [(c, d, e), (i, j)]
+    return out.reshape(2, 2, ne, 6, 6)
 
 
-def strain_matrices(G: np.ndarray) -> np.ndarray:
-    """B (ne, q, 3, 12) with eps = (eps_xx, eps_yy, gamma_xy) = B u_e."""
-    ne, nq, nk, _ = G.shape
-    B = np.zeros((ne, nq, 3, 2 * nk))
-    B[:, :, 0, 0::2] = G[..., 0]
-    B[:, :, 1, 1::2] = G[..., 1]
-    B[:, :, 2, 0::2] = G[..., 1]
-    B[:, :, 2, 1::2] = G[..., 0]
-    return B
-
-
-def elasticity_stiffness(nodes, tri6, D, dof_map=None) -> sp.csr_matrix:
+def elasticity_stiffness(nodes, tri6, D, node_map=None, pattern: Pattern | None = None) -> sp.csr_matrix:
     """K = int eps(v)^T D eps(u) dx, P2 vector; D (ne, 3, 3) per element. Exact (degree 2).
 
-    dof_map: optional full -> reduced dof numbering (`reduced_numbering`)."""
-    G, wdet, _ = p2_gradients(nodes, tri6, 2)
-    B = strain_matrices(G)                                    # (ne, q, 3, 12)
-    DB = np.matmul(D[:, None], B)                             # (ne, q, 3, 12)
-    Ke = np.matmul((wdet[:, :, None, None] * B).transpose(0, 1, 3, 2), DB).sum(axis=1)
-    dofs = vector_dofs(tri6)
-    n = 2 * len(nodes)
-    return _scatter(Ke, dofs, dofs, (n, n), dof_map, dof_map)
+    node_map: optional full -> reduced node numbering (`reduced_numbering`; a constrained node
+    has both dofs fixed); pattern: the `Pattern` of tri6 under that map, if already made."""
+    pattern = pattern or Pattern(tri6, len(nodes), node_map)
+    return pattern.vector(elasticity_elements(nodes, tri6, D))
 
 
-def _p2_mass_elements(nodes, tri6, rho) -> np.ndarray:
+def p2_mass_elements(nodes, tri6, rho) -> np.ndarray:
     """(ne, 6, 6) element matrices of int rho phi psi dx, P2 scalar. Exact (degree 4)."""
-    xi, w = triangle_rule(4)
-    N, _ = p2_shape(xi)
     _, det = affine_jacobians(nodes, tri6[:, :3])
-    Me0 = np.einsum("q,qi,qj->ij", w, N, N)
-    return (rho * np.abs(det))[:, None, None] * Me0[None]
+    return (rho * np.abs(det))[:, None, None] * _M0[None]
 
 
-def vector_mass(nodes, tri6, rho, dof_map=None) -> sp.csr_matrix:
+def vector_mass(nodes, tri6, rho, node_map=None, pattern: Pattern | None = None) -> sp.csr_matrix:
     """M = int rho v . u dx, P2 vector: the scalar mass on each component (dof 2 k + c)."""
-    Me = _p2_mass_elements(nodes, tri6, rho)
-    dofs = np.concatenate([2 * tri6, 2 * tri6 + 1])          # x components, then y components
-    n = 2 * len(nodes)
-    return _scatter(np.concatenate([Me, Me]), dofs, dofs, (n, n), dof_map, dof_map)
+    pattern = pattern or Pattern(tri6, len(nodes), node_map)
+    return pattern.vector_diagonal(p2_mass_elements(nodes, tri6, rho))
 
 
 def p1_gradients(points, tri):
@@ -108,19 +160,19 @@ def p1_gradients(points, tri):
     return np.einsum("kr,erj->ekj", dref, Jinv), 0.5 * np.abs(det)
 
 
-def p1_laplace(points, tri, coef, dof_map=None, geo=None) -> sp.csr_matrix:
+def p1_laplace(points, tri, coef, dof_map=None, geo=None, pattern: Pattern | None = None) -> sp.csr_matrix:
     """int coef grad phi . grad psi dx, P1, coef scalar; geo = p1_gradients(points, tri)."""
     g, area = geo or p1_gradients(points, tri)
     Ke = coef * area[:, None, None] * np.einsum("eid,ejd->eij", g, g)
-    return _scatter(Ke, tri, tri, (len(points), len(points)), dof_map, dof_map)
+    return (pattern or Pattern(tri, len(points), dof_map)).scalar(Ke)
 
 
-def p1_mass(points, tri, coef, dof_map=None, geo=None) -> sp.csr_matrix:
+def p1_mass(points, tri, coef, dof_map=None, geo=None, pattern: Pattern | None = None) -> sp.csr_matrix:
     """int coef phi psi dx, P1: area/12 (1 + delta_ij)."""
     _, area = geo or p1_gradients(points, tri)
     Me0 = (np.ones((3, 3)) + np.eye(3)) / 12.0
     Me = coef * area[:, None, None] * Me0[None]
-    return _scatter(Me, tri, tri, (len(points), len(points)), dof_map, dof_map)
+    return (pattern or Pattern(tri, len(points), dof_map)).scalar(Me)
 
 
 def p1_edge_mass(points, segs, coef, dof_map=None) -> sp.csr_matrix:
@@ -144,15 +196,17 @@ def p1_grad_dot_field(points, tri, F_centroid, geo=None) -> np.ndarray:
 
 
 def p2_mass_times_field(nodes, tri6, rho, F_nodal) -> np.ndarray:
-    """int rho F . v dx for a P2 vector field given at the nodes: F_nodal (..., nn, 2) ->
-    (..., 2 nn) interleaved. Exact for any F in the P2 space (a linear F included)."""
-    Me = _p2_mass_elements(nodes, tri6, rho)                 # (ne, 6, 6)
-    Fe = F_nodal[..., tri6, :]                               # (..., ne, 6, 2)
-    fe = np.einsum("eij,...ejc->...eic", Me, Fe)             # (..., ne, 6, 2)
-    dofs = vector_dofs(tri6).ravel()
-    flat = fe.reshape(-1, fe.shape[-3] * 12)
-    out = np.stack([np.bincount(dofs, v, minlength=2 * len(nodes)) for v in flat])
-    return out.reshape(F_nodal.shape[:-2] + (2 * len(nodes),))
+    """int rho F . v dx for a P2 vector field given at the nodes: F_nodal (k, nn, 2) ->
+    (k, 2 nn) interleaved. Exact for any F in the P2 space (a linear F included)."""
+    _, det = affine_jacobians(nodes, tri6[:, :3])
+    nk, nn = F_nodal.shape[0], len(nodes)
+    F = F_nodal.transpose(1, 0, 2).reshape(nn, 2 * nk)        # [node, (k, c)]
+    Fe = F[tri6.T].reshape(6, -1)                             # [j, (e, k, c)]
+    fe = (_M0 @ Fe).reshape(6, len(tri6), 2 * nk) * (rho * np.abs(det))[None, :, None]
+    fe = np.ascontiguousarray(fe.transpose(2, 1, 0))          # [(k, c), e, i]
+    idx = tri6.ravel()
+    out = np.stack([np.bincount(idx, f.ravel(), minlength=nn) for f in fe])   # [(k, c), node]
+    return out.reshape(nk, 2, nn).transpose(0, 2, 1).reshape(nk, 2 * nn)
 
 
 def interface_coupling(u_nodes, p_points, edges_u, edges_p, normals, u_map=None, p_map=None) -> sp.csr_matrix:

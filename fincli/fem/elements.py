@@ -74,6 +74,30 @@ def inverse_2x2(J: np.ndarray, det: np.ndarray) -> np.ndarray:
     return inv
 
 
+def unique_inverse(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """np.unique(keys, return_inverse=True) for non-negative int64 keys.
+
+    Key and position are packed into one int64 and sorted by value: numpy's vectorised sort
+    is several times faster than the argsort that np.unique uses.
+    """
+    keys = np.asarray(keys, np.int64).ravel()
+    n = len(keys)
+    if n == 0:
+        return keys, np.zeros(0, np.intp)
+    bits = max(1, int(n - 1).bit_length())
+    if int(keys.max()) >= 1 << (62 - bits):
+        u, inv = np.unique(keys, return_inverse=True)
+        return u, inv.ravel()
+    packed = np.sort((keys << bits) | np.arange(n, dtype=np.int64))
+    sk = packed >> bits
+    new = np.empty(n, bool)
+    new[0] = True
+    np.not_equal(sk[1:], sk[:-1], out=new[1:])
+    inv = np.empty(n, np.intp)
+    inv[packed & ((1 << bits) - 1)] = np.cumsum(new) - 1
+    return sk[new], inv
+
+
 def p2_nodes(points: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Add edge-midpoint nodes to straight-sided triangles.
 
@@ -82,12 +106,12 @@ def p2_nodes(points: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, np.ndarra
     order of this module; verts, the `points` index of each vertex node; edges (n_edges, 2),
     the vertex nodes of each midpoint node n_vertices + k.
     """
-    verts, inv = np.unique(tri.ravel(), return_inverse=True)
+    verts, inv = unique_inverse(tri.ravel())
     t = inv.reshape(tri.shape)
     e = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
     e.sort(axis=1)
     nv = len(verts)
-    keys, einv = np.unique(e[:, 0] * nv + e[:, 1], return_inverse=True)
+    keys, einv = unique_inverse(e[:, 0].astype(np.int64) * nv + e[:, 1])
     edges = np.stack([keys // nv, keys % nv], axis=1)
     einv = einv.ravel().reshape(3, -1).T
     nodes = np.concatenate([points[verts], 0.5 * (points[verts][edges[:, 0]] + points[verts][edges[:, 1]])])

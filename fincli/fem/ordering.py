@@ -21,21 +21,19 @@ import scipy.sparse.linalg as sla
 PIVOT_THRESHOLD = 0.01
 
 
-def nested_dissection(pattern: sp.spmatrix, node_of_dof: np.ndarray) -> np.ndarray:
-    """A dof permutation from the nested dissection of the node graph of `pattern`.
+def nested_dissection(graph: sp.spmatrix, node_of_dof: np.ndarray) -> np.ndarray:
+    """A dof permutation from the nested dissection (METIS) of the node graph.
 
-    pattern: any matrix with the sparsity of the system (dofs x dofs); node_of_dof: the node
-    of each dof (dofs of one node stay together, in their order).
+    graph: node adjacency (its diagonal and values are ignored, `System.graph` is the mesh's);
+    node_of_dof: the node of each dof (dofs of one node stay together, in their
+    order).
     """
     import pymetis
 
-    n_nodes = int(node_of_dof.max()) + 1
-    P = sp.csr_matrix((np.ones(len(node_of_dof)), (np.arange(len(node_of_dof)), node_of_dof)),
-                      shape=(len(node_of_dof), n_nodes))
-    A = abs(pattern).tocsr()
-    G = (P.T @ ((A + A.T) @ P)).tocsr()
+    G = sp.csr_matrix(graph, copy=True)
     G.setdiag(0)
     G.eliminate_zeros()
+    n_nodes = G.shape[0]
     adjacency = pymetis.CSRAdjacency(G.indptr.astype(np.int64), G.indices.astype(np.int64))
     node_perm, _ = pymetis.nested_dissection(adjacency=adjacency, options=pymetis.Options(seed=1))
     rank = np.empty(n_nodes, np.int64)
