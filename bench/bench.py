@@ -11,6 +11,8 @@ Each mesh level runs in a fresh process (so its peak memory is its own). Ratios:
   growth exponent      total time ~ dofs^k, fitted over the levels
 Total time per level = mesh + assembly + ordering + vacuum and water eigen-solves + the time
 steps (the nested-dissection ordering is computed once per system and serves every LU).
+Each eigen-solve is timed cold, making its own factors; "eig all three" is `fin modal
+--medium all`, where the three share the factors of K and H.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "A-5L.yaml"
+MEDIA = ("vacuum", "water", "water-incompressible")
 
 
 def best_of(fn, n=3):
@@ -61,7 +64,7 @@ def one_level(scale: float, steps: int) -> dict:
         _, reused = get_mesh(case, d)
         r["mesh_reuse"] = time.perf_counter() - t0
         assert reused
-    r["assembly"], s = best_of(lambda: assemble(case, mesh), 2)
+    r["assembly"], s = best_of(lambda: assemble(case, mesh), 5)
     r["n_u"], r["n_p"] = s.n_u, s.n_p
     sc = modal.CoupledScaling.of(s)
     A, B = modal.coupled_blocks(s, sc)
@@ -70,15 +73,26 @@ def one_level(scale: float, steps: int) -> dict:
     t0 = time.perf_counter()
     order = s.order("coupled")
     r["ordering"] = time.perf_counter() - t0
-    r["lu"], lu = best_of(lambda: modal.factorize(shifted, order), 2)
+    r["lu"], lu = best_of(lambda: modal.factorize(shifted, order), 5)
     r["lu_fill"] = lu.fill
     b = np.ones(shifted.shape[0])
     r["solve"], _ = best_of(lambda: lu.solve(b), 5)
     lu = None  # free the factors before the next phase
-    r["eig_vacuum"], _ = best_of(lambda: modal.solve_vacuum(s, 8), 1)
-    r["eig_water"], wres = best_of(lambda: modal.solve_water(s, 8), 1)
-    r["eig_incompressible"], _ = best_of(lambda: modal.solve_incompressible(s, 8), 1)
+    r["lu_kh"], _ = best_of(lambda: (s.drop_factors(), s.factor("K"), s.factor("H")), 3)
+
+    def cold(solve):
+        """An eigen-solve that makes its own factors (none shared from an earlier one)."""
+        s.drop_factors()
+        return solve(s, 8)
+
+    r["eig_vacuum"], _ = best_of(lambda: cold(modal.solve_vacuum), 3)
+    r["eig_water"], wres = best_of(lambda: cold(modal.solve_water), 3)
+    r["eig_incompressible"], _ = best_of(lambda: cold(modal.solve_incompressible), 3)
+    s.drop_factors()
+    r["eig_all"], _ = best_of(lambda: (s.drop_factors(), [modal.solve(s, m, 8) for m in MEDIA]), 3)
+    s.drop_factors()
     r["f_water"] = wres.frequency.tolist()
+    r["applications"] = wres.applications
     # Time stepping: the case's own step; the step matrix's LU and back-substitution.
     ops = dyn.coupled_operators(s)
     integ = dyn.Integrator(ops.M, ops.C, ops.K, case.dynamic.time_step, dyn.AlphaParameters.newmark(), order)
@@ -121,8 +135,10 @@ def main():
     fields = [("u dofs", "n_u", "d"), ("p dofs", "n_p", "d"), ("nnz", "nnz", "d"), ("LU fill", "lu_fill", "d"),
               ("mesh [s]", "mesh", ".3f"), ("mesh reuse [s]", "mesh_reuse", ".3f"),
               ("assembly [s]", "assembly", ".3f"), ("ordering [s]", "ordering", ".3f"), ("LU [s]", "lu", ".3f"),
-              ("back-subst. [s]", "solve", ".4f"), ("eig vacuum [s]", "eig_vacuum", ".3f"),
-              ("eig water [s]", "eig_water", ".3f"), ("eig water-incomp. [s]", "eig_incompressible", ".3f"),
+              ("back-subst. [s]", "solve", ".4f"), ("LU of K and H [s]", "lu_kh", ".3f"),
+              ("eig vacuum [s]", "eig_vacuum", ".3f"), ("eig water [s]", "eig_water", ".3f"),
+              ("  back-substitutions", "applications", "d"),
+              ("eig water-incomp. [s]", "eig_incompressible", ".3f"), ("eig all three [s]", "eig_all", ".3f"),
               ("step LU [s]", "step_lu", ".3f"), ("step back-subst. [s]", "step_solve", ".4f"),
               ("time step [s]", "step", ".4f"), ("peak memory [MB]", "peak_rss_mb", ".0f"), ("total [s]", "total", ".2f")]
     cols = [("fin_size [mm]", lambda r: f"{r['fin_size'] * 1e3:.3f}")]

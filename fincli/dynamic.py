@@ -96,7 +96,10 @@ class Integrator:
     """
 
     def __init__(self, M, C, K, dt: float, par: AlphaParameters, perm=None):
-        self.M, self.C, self.K, self.dt, self.par = M, C, K, dt, par
+        # Row-major copies for the products of every step.
+        self.M, self.K = M.tocsr(), K.tocsr()
+        self.C = C.tocsr() if C is not None else None
+        self.dt, self.par = dt, par
         b, g = par.beta, par.gamma
         self.c1, self.c2, self.c3 = 1 / (b * dt * dt), 1 / (b * dt), 1 / (2 * b) - 1
         lhs = (1 - par.alpha_m) * self.c1 * M + (1 - par.alpha_f) * K

@@ -1,11 +1,13 @@
 """Eigen-solves: the fin in vacuum, in compressible water, and with incompressible added mass.
 
-- vacuum:  K u = omega^2 M u                                   (symmetric Lanczos on K^-1 M)
+- vacuum:  K u = omega^2 M u                                   (Arnoldi on K^-1 M)
 - water:   [K C; 0 H] X = omega^2 [M 0; -C^T Q] X              (unsymmetric, shift-invert Arnoldi)
 - water-incompressible: K u = omega^2 (M + C H^-1 C^T) u      (c0 -> infinity, added mass)
 - water with an absorbing pool side: (lambda^2 M_g + lambda C_g + K_g) x = 0  (quadratic,
   companion form, complex modes with damping ratios)
 
+The first three need only the factors of K and H (`System.factor`, made once and shared);
+their Krylov spaces are built by `fem.arnoldi`, with ARPACK behind it.
 The water blocks differ from the fin's by some 13 decades, so the pressure unknowns and the
 water rows are scaled before factorising (p = s q, water rows times r, see `CoupledScaling`);
 every eigenpair's normwise backward error is computed, stored and checked.

@@ -46,7 +46,7 @@ class System:
     C: sp.csr_matrix = field(default=None)
     fp_basis: np.ndarray = field(default=None)      # (4, np) water loads of the same fields
     force_rows: np.ndarray = field(default=None)    # (3, np): thrust-frame R_x, R_y, M_z rows
-    graph: sp.csr_matrix = field(default=None, repr=False)   # node adjacency: fin nodes, then pressure nodes
+    patterns: dict = field(default_factory=dict, repr=False)  # asm.Pattern of "fin", "water"; "link"
     _orders: dict = field(default_factory=dict, repr=False)
     _factors: dict = field(default_factory=dict, repr=False)
 
@@ -84,12 +84,21 @@ class System:
         self._orders = {"coupled": perm, "u": ordering.restrict(perm, 0, nu),
                         "p": ordering.restrict(perm, nu, nu + self.n_p)}
 
+    def node_graph(self) -> sp.csr_matrix:
+        """The node adjacency of the coupled matrix: the fin's nodes (reduced numbering), then
+        the pressure nodes; the interface links the two."""
+        fin = self.patterns["fin"].graph()
+        if not self.has_water:
+            return fin
+        link = self.patterns["link"]
+        return sp.bmat([[fin, link], [link.T, self.patterns["water"].graph()]], format="csr")
+
     def order(self, which: str) -> np.ndarray:
         """Fill-reducing dof permutation for "coupled" ([u; p] dofs), "u" or "p" matrices:
         one nested dissection of the node graph, restricted to each block (cached)."""
         if not self._orders:
             node_of_dof = np.concatenate([np.arange(self.n_u) // 2, self.n_u // 2 + np.arange(self.n_p)])
-            self.set_order(ordering.nested_dissection(self.graph, node_of_dof))
+            self.set_order(ordering.nested_dissection(self.node_graph(), node_of_dof))
         return self._orders[which]
 
     def factor(self, name: str) -> ordering.LU:
@@ -162,7 +171,7 @@ def assemble(case: Case, mesh: Mesh, water: bool = True, stiffness_factor: float
     tip = int(np.argmin(np.hypot(u_nodes[:, 0] - x_tip, u_nodes[:, 1] - y_tip)))
 
     sys_ = System(case, mesh, u_nodes, tri6, ply_of, u_free, K, M, fs_basis, tip)
-    sys_.graph = pattern.graph()
+    sys_.patterns["fin"] = pattern
     if water:
         _assemble_water(sys_, verts, vedges)
     return sys_
@@ -234,13 +243,12 @@ def _assemble_water(s: System, verts: np.ndarray, vedges: np.ndarray) -> None:
     u_map = asm.reduced_numbering(2 * len(s.u_nodes), s.u_free)
     C = asm.interface_coupling(s.u_nodes, p_points, edges_u, edges_p, nrm, u_map, p_map)
 
-    centroids = p_points[wtri].mean(axis=1)
+    centroids = (p_points[wtri[:, 0]] + p_points[wtri[:, 1]] + p_points[wtri[:, 2]]) / 3.0
     fp_basis = asm.p1_grad_dot_field(p_points, wtri, field_values(centroids, case.fin.pivot), geo)
 
-    # The node graph of the coupled matrix: fin, water, and the interface between them.
     Cn = C.tocoo()
-    link = sp.csr_matrix((np.ones(Cn.nnz), (Cn.row // 2, Cn.col)), shape=(s.n_u // 2, len(p_free)))
-    s.graph = sp.bmat([[s.graph, link], [link.T, pattern.graph()]], format="csr")
+    s.patterns["water"] = pattern
+    s.patterns["link"] = sp.csr_matrix((np.ones(Cn.nnz), (Cn.row // 2, Cn.col)), shape=(s.n_u // 2, len(p_free)))
     s.p_vertices, s.p_free = p_vertices, p_free
     s.H, s.Q, s.B, s.C = H, Q, B, C
     s.fp_basis = fp_basis[:, p_free]

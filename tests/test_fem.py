@@ -188,7 +188,7 @@ def test_pattern_assembles_like_coo_with_constrained_nodes():
     dofs = np.stack([2 * tri6, 2 * tri6 + 1], axis=2).reshape(ne, -1)
     kd = np.stack([2 * keep, 2 * keep + 1], axis=1).ravel()
     ref = coo(full, dofs, 2 * nn)[kd][:, kd]
-    assert abs(pat.vector(V) - ref).max() < 1e-14
+    assert abs(pat.vector(lambda c, d: V[c, d]) - ref).max() < 1e-14
     diag = np.zeros((2, 2, ne, 6, 6))
     diag[0, 0] = diag[1, 1] = S
     ref = coo(np.einsum("cdeij->eicjd", diag).reshape(ne, 12, 12), dofs, 2 * nn)[kd][:, kd]

@@ -4,9 +4,8 @@ fincli's operators are shift-inverts, (A - sigma B)^-1 B: the wanted eigenvalues
 largest and well separated, the rest cluster at zero, so a Krylov space of little more than
 twice the number of wanted modes holds them to round-off. ARPACK's implicitly restarted
 Arnoldi fills a basis of `ncv` vectors and restarts once before it looks (21 applications
-for 8 modes); this one tests convergence after every step from the Arnoldi relation, stops
-as soon as every wanted Ritz pair is converged (19 for the same modes at tol 1e-10), and
-then checks the residuals explicitly.
+for 8 modes); this one tests convergence after every step from the Arnoldi relation and
+stops as soon as every wanted Ritz pair is converged (19 for the same modes at tol 1e-10).
 
 An application is a back-substitution with sparse factors. A block of b vectors costs less
 than b single ones (SuperLU: four vectors in 1.9 times the time of one), but a block Krylov
@@ -31,25 +30,25 @@ class ArnoldiResult:
     values: np.ndarray      # (k,) Ritz values, largest magnitude first
     vectors: np.ndarray     # (n, k) Ritz vectors (unit 2-norm)
     applications: int       # operator applications
-    residual: np.ndarray    # (k,) ||op x - theta x|| / |theta|, computed explicitly
+    residual: np.ndarray    # (k,) ||op x - theta x|| / |theta| from the Arnoldi relation
 
 
 def largest(apply, v0: np.ndarray, k: int, tol: float = 1e-10, max_dim: int | None = None) -> ArnoldiResult | None:
     """The k eigenvalues of largest magnitude of the linear map `apply`, (n,) -> (n,).
 
-    tol bounds each Ritz pair's relative residual ||op x - theta x|| / |theta| (first from the
-    Arnoldi relation, then computed); classical Gram-Schmidt with one full
-    reorthogonalisation (CGS2) keeps the basis orthonormal to round-off.
+    tol bounds each Ritz pair's relative residual ||op x - theta x|| / |theta|, read off the
+    Arnoldi relation op V_m = V_m H_m + beta v_m+1 e_m^T as beta |e_m^T y| / |theta|.
+    Classical Gram-Schmidt with one full reorthogonalisation (CGS2) keeps the basis
+    orthonormal to round-off, so that relation holds to round-off too; the callers check each
+    eigenpair's backward error on the original problem.
     """
     n = len(v0)
     m_max = min(n - 1, max_dim or max(3 * k + 10, 40))
     V = np.empty((m_max + 1, n))             # basis vectors as rows
-    W = np.empty((m_max, n))                 # op applied to them
     Hm = np.zeros((m_max + 1, m_max))
     V[0] = v0 / np.linalg.norm(v0)
     for j in range(m_max):
         w = apply(V[j])
-        W[j] = w
         h = V[: j + 1] @ w
         w = w - h @ V[: j + 1]
         h2 = V[: j + 1] @ w
@@ -63,12 +62,9 @@ def largest(apply, v0: np.ndarray, k: int, tol: float = 1e-10, max_dim: int | No
             order = np.argsort(-np.abs(theta))[:k]
             theta, Y = theta[order], Y[:, order]
             Y = Y / np.linalg.norm(Y, axis=0)
-            if beta == 0.0 or np.all(beta * np.abs(Y[-1]) < tol * np.abs(theta)):
-                X = _combine(Y, V[:m])       # (k, n)
-                R = _combine(Y, W[:m]) - theta[:, None] * X
-                res = np.linalg.norm(R, axis=1) / (np.abs(theta) * np.linalg.norm(X, axis=1))
-                if beta == 0.0 or np.all(res < 10 * tol):
-                    return ArnoldiResult(theta, X.T, m, res)
+            res = beta * np.abs(Y[-1]) / np.abs(theta)
+            if beta == 0.0 or np.all(res < tol):
+                return ArnoldiResult(theta, _combine(Y, V[:m]).T, m, res)
         if beta == 0.0:
             return None
         V[m] = w / beta

@@ -55,11 +55,15 @@ class Pattern:
         """vals (ne, a, a) -> (n, n)."""
         return sp.csr_matrix((self._sum(vals), self.indices, self.indptr), shape=(self.n, self.n))
 
-    def vector(self, vals: np.ndarray) -> sp.csr_matrix:
-        """vals (2, 2, ne, a, a), component (c, d) first -> (2n, 2n), dof 2 k + c."""
-        data = np.stack([self._sum(vals[c, d]) for c in range(2) for d in range(2)], axis=1)
-        B = sp.bsr_matrix((data.reshape(-1, 2, 2), self.indices, self.indptr), shape=(2 * self.n, 2 * self.n))
-        return B.tocsr()
+    def vector(self, component) -> sp.csr_matrix:
+        """(2n, 2n), dof 2 k + c, from 2 x 2 blocks: component(c, d) gives the element values
+        (ne, a, a) coupling component c of node i with component d of node j (made one at a
+        time, so that only one component's element values exist at once)."""
+        data = np.empty((self.nnz, 2, 2))
+        for c in range(2):
+            for d in range(2):
+                data[:, c, d] = self._sum(component(c, d))
+        return sp.bsr_matrix((data, self.indices, self.indptr), shape=(2 * self.n, 2 * self.n)).tocsr()
 
     def vector_diagonal(self, vals: np.ndarray) -> sp.csr_matrix:
         """vals (ne, a, a) of a scalar form -> the form on each component, (2n, 2n), without
@@ -114,9 +118,10 @@ _M0 = np.einsum("q,qi,qj->ij", _W4, p2_shape(_XI4)[0], p2_shape(_XI4)[0])
 _VOIGT = np.array([[0, 2], [2, 1]])     # tensor index pair -> Voigt index (xx, yy, xy)
 
 
-def elasticity_elements(nodes, tri6, D) -> np.ndarray:
-    """Element matrices of K = int eps(v)^T D eps(u) dx, P2 vector, as (2, 2, ne, 6, 6):
-    [c, d, e, i, j] couples component c of node i with component d of node j.
+def elasticity_elements(nodes, tri6, D):
+    """Element matrices of K = int eps(v)^T D eps(u) dx, P2 vector, as a function
+    component(c, d) -> (ne, 6, 6): [e, i, j] couples component c of node i with component d
+    of node j.
 
     With G = dN Jinv (affine elements) the integrand is dN_i Jinv C Jinv^T dN_j, so
     K_e = |det J| sum_rs R[i, j, r, s] T_e[r, c, s, d], T_e = Jinv C Jinv^T (C the elasticity
@@ -125,10 +130,15 @@ def elasticity_elements(nodes, tri6, D) -> np.ndarray:
     J, det = affine_jacobians(nodes, tri6[:, :3])
     Jinv = inverse_2x2(J, det)                              # [e, r, a] = dxi_r/dx_a
     C = D[:, _VOIGT[:, :, None, None], _VOIGT[None, None, :, :]]   # [e, a, c, b, d]
-    T = np.einsum("era,eacbd,esb->ecdrs", Jinv, C, Jinv, optimize=True) * np.abs(det)[:, None, None, None, None]
+    T = np.einsum("era,eacbd,esb->cdrse", Jinv, C, Jinv, optimize=True) * np.abs(det)
     ne = len(tri6)
-    out = T.transpose(1, 2, 0, 3, 4).reshape(4 * ne, 4) @ _R.T  # [(c, d, e), (i, j)]
-    return out.reshape(2, 2, ne, 6, 6)
+    out = np.empty((ne, 36))
+
+    def component(c, d):
+        np.matmul(T[c, d].reshape(4, ne).T, _R.T, out=out)  # [e, (i, j)]
+        return out
+
+    return component
 
 
 def elasticity_stiffness(nodes, tri6, D, node_map=None, pattern: Pattern | None = None) -> sp.csr_matrix:
@@ -155,15 +165,17 @@ def vector_mass(nodes, tri6, rho, node_map=None, pattern: Pattern | None = None)
 def p1_gradients(points, tri):
     """Constant P1 gradients (ne, 3, 2) and element areas (ne,)."""
     J, det = affine_jacobians(points, tri)
-    Jinv = inverse_2x2(J, det)
-    dref = np.array([[-1.0, -1.0], [1.0, 0.0], [0.0, 1.0]])
-    return np.einsum("kr,erj->ekj", dref, Jinv), 0.5 * np.abs(det)
+    Jinv = inverse_2x2(J, det)                  # rows: the gradients of the barycentrics 1, 2
+    g = np.empty((len(tri), 3, 2))
+    g[:, 1:] = Jinv
+    g[:, 0] = -Jinv[:, 0] - Jinv[:, 1]
+    return g, 0.5 * np.abs(det)
 
 
 def p1_laplace(points, tri, coef, dof_map=None, geo=None, pattern: Pattern | None = None) -> sp.csr_matrix:
     """int coef grad phi . grad psi dx, P1, coef scalar; geo = p1_gradients(points, tri)."""
     g, area = geo or p1_gradients(points, tri)
-    Ke = coef * area[:, None, None] * np.einsum("eid,ejd->eij", g, g)
+    Ke = np.matmul(g, g.transpose(0, 2, 1)) * (coef * area)[:, None, None]
     return (pattern or Pattern(tri, len(points), dof_map)).scalar(Ke)
 
 
@@ -189,8 +201,9 @@ def p1_grad_dot_field(points, tri, F_centroid, geo=None) -> np.ndarray:
     Exact: grad psi is constant and a linear F integrates to area * F(centroid).
     """
     g, area = geo or p1_gradients(points, tri)
-    vals = area[:, None] * np.einsum("ekd,...ed->...ek", g, F_centroid)
-    vals = vals.reshape(-1, vals.shape[-2] * 3)
+    F = F_centroid.reshape(-1, len(tri), 2)
+    vals = (g[None, :, :, 0] * F[:, :, None, 0] + g[None, :, :, 1] * F[:, :, None, 1]) * area[None, :, None]
+    vals = vals.reshape(len(F), -1)
     out = np.stack([np.bincount(tri.ravel(), v, minlength=len(points)) for v in vals])
     return out.reshape(F_centroid.shape[:-2] + (len(points),))
 
