@@ -23,8 +23,8 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
 
 MESH_DIR = typer.Option("meshes", "--mesh-dir", help="Where meshes are stored and reused.")
 OUTPUT = typer.Option(None, "-o", "--output", help="Result file (default: the config's `output`).")
-FIN_SIZE = typer.Option(None, "--fin-size", help="Override mesh.fin_size [m].")
-FAR_SIZE = typer.Option(None, "--far-size", help="Override mesh.far_size [m].")
+FIN_SIZE = typer.Option(None, "--fin-size", help="Override mesh.fin_size, in m.")
+FAR_SIZE = typer.Option(None, "--far-size", help="Override mesh.far_size, in m.")
 
 
 class Terminated(BaseException):
@@ -214,8 +214,8 @@ def modal_cmd(config: Path = typer.Argument(..., help="YAML case file."),
 @app.command("dynamic")
 def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                 output: Optional[Path] = OUTPUT, mesh_dir: str = MESH_DIR,
-                duration: Optional[float] = typer.Option(None, "--duration", help="Simulated time [s]."),
-                time_step: Optional[float] = typer.Option(None, "--time-step", help="Time step [s]."),
+                duration: Optional[float] = typer.Option(None, "--duration", help="Simulated time, in s."),
+                time_step: Optional[float] = typer.Option(None, "--time-step", help="Time step, in s."),
                 fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE,
                 timings: bool = typer.Option(False, "--timings", help="Print phase timings.")):
     """Heave + pitch response in the ankle's frame: thrust, lift and moment histories."""

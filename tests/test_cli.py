@@ -25,6 +25,9 @@ def test_version_and_help():
     assert r.returncode == 0 and r.stdout.startswith("fincli ")
     r = fin("--help")
     assert r.returncode == 0 and "modal" in r.stdout and "dynamic" in r.stdout
+    # Units survive the help's markup (rich reads "[s]" as a style tag and drops it).
+    r = fin("dynamic", "--help")
+    assert "in s." in r.stdout and "in m." in r.stdout, r.stdout
 
 
 def test_modal_prints_the_table_the_file_holds(tmp_path):
