@@ -133,9 +133,9 @@ class Integrator:
 class CoupledOperators:
     """Scaled M_g, C_g, K_g of the fin-water system (p = s q, water rows times r)."""
 
-    M: sp.csc_matrix
-    C: sp.csc_matrix | None
-    K: sp.csc_matrix
+    M: sp.csr_matrix
+    C: sp.csr_matrix | None
+    K: sp.csr_matrix
     scaling: CoupledScaling
     n_u: int
 

@@ -183,8 +183,8 @@ class CoupledScaling:
 
 def coupled_blocks(sys_: System, sc: CoupledScaling):
     """Scaled A = [K, sC; 0, rsH] and B = [M, 0; -rC^T, rsQ] of the coupled pencil."""
-    A = sp.bmat([[sys_.K, sc.s * sys_.C], [None, (sc.r * sc.s) * sys_.H]], format="csc")
-    B = sp.bmat([[sys_.M, None], [-sc.r * sys_.C.T, (sc.r * sc.s) * sys_.Q]], format="csc")
+    A = sp.bmat([[sys_.K, sc.s * sys_.C], [None, (sc.r * sc.s) * sys_.H]], format="csr")
+    B = sp.bmat([[sys_.M, None], [-sc.r * sys_.C.T, (sc.r * sc.s) * sys_.Q]], format="csr")
     return A, B
 
 
@@ -218,7 +218,7 @@ def coupled_damping(sys_: System, sc: CoupledScaling, mass: float = 0.0, stiffne
         return None
     return sp.bmat([[fin if fin is not None else sp.csr_matrix((sys_.n_u, sys_.n_u)), None],
                     [None, water if water is not None else sp.csr_matrix((sys_.n_p, sys_.n_p))]],
-                   format="csc")
+                   format="csr")
 
 
 def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
@@ -253,10 +253,9 @@ def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
         A, B = coupled_blocks(sys_, sc)
         sigma = -(TWO_PI * shift_hz) ** 2
         lu = factorize(A - sigma * B, sys_.order("coupled"))
-        Bc = B.tocsr()
 
         def apply(x):
-            return lu.solve(Bc @ x)
+            return lu.solve(B @ x)
     t1 = time.perf_counter()
     nu, X, count = _largest(apply, n, k, "water")
     lam = sigma + 1.0 / nu
@@ -304,7 +303,7 @@ def solve_water_damped(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResu
     lu = factorize(A + sigma * D + sigma ** 2 * B, sys_.order("coupled"))
     t1 = time.perf_counter()
     n = A.shape[0]
-    CsB = (D + sigma * B).tocsr()
+    CsB = D + sigma * B
 
     def apply(zin):
         x, y = zin[:n], zin[n:]
