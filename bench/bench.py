@@ -7,12 +7,14 @@
 Each mesh level runs in a fresh process (so its peak memory is its own). Ratios:
   assembly / LU        assembling K, M, H, Q, C against one sparse LU of the coupled matrix
   water eig / LU       the whole water eigen-solve (8 modes) against that LU
-  step / solve         one time step against one back-substitution with the step's LU
+  step / solve         one time step against one back-substitution with the step's LU (each
+                       the mean over --steps of them)
   growth exponent      total time ~ dofs^k, fitted over the levels
 Total time per level = mesh + assembly + ordering + vacuum and water eigen-solves + the time
 steps (the nested-dissection ordering is computed once per system and serves every LU).
 Each eigen-solve is timed cold, making its own factors; "eig all three" is `fin modal
---medium all`, where the three share the factors of K and H.
+--medium all`, where the three share the factors of K and H, and "eig water after vacuum"
+the water solve within it (the way `fin modal` runs the default media, vacuum and water).
 """
 
 from __future__ import annotations
@@ -36,12 +38,15 @@ MEDIA = ("vacuum", "water", "water-incompressible")
 
 
 def best_of(fn, n=3):
-    times = []
+    """The shortest of n runs of fn, and what that run returned."""
+    best = None
     for _ in range(n):
         t0 = time.perf_counter()
         out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
+        dt = time.perf_counter() - t0
+        if best is None or dt < best[0]:
+            best = (dt, out)
+    return best
 
 
 def one_level(scale: float, steps: int) -> dict:
@@ -89,7 +94,8 @@ def one_level(scale: float, steps: int) -> dict:
     r["eig_water"], wres = best_of(lambda: cold(modal.solve_water), 3)
     r["eig_incompressible"], _ = best_of(lambda: cold(modal.solve_incompressible), 3)
     s.drop_factors()
-    r["eig_all"], _ = best_of(lambda: (s.drop_factors(), [modal.solve(s, m, 8) for m in MEDIA]), 3)
+    r["eig_all"], (_, runs) = best_of(lambda: (s.drop_factors(), [modal.solve(s, m, 8) for m in MEDIA]), 3)
+    r["eig_water_shared"] = sum(runs[1].timings.values())
     s.drop_factors()
     r["f_water"] = wres.frequency.tolist()
     r["applications"] = wres.applications
@@ -98,7 +104,11 @@ def one_level(scale: float, steps: int) -> dict:
     integ = dyn.Integrator(ops.M, ops.C, ops.K, case.dynamic.time_step, dyn.AlphaParameters.newmark(), order)
     r["step_lu"] = integ.factor_time
     bb = np.ones(ops.K.shape[0])
-    r["step_solve"], _ = best_of(lambda: integ.lu.solve(bb), 5)
+    # Mean over as many back-substitutions as there are steps, as the step time is a mean.
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        integ.lu.solve(bb)
+    r["step_solve"] = (time.perf_counter() - t0) / steps
     integ = None
     out, _, tm = dyn.run(s, duration=steps * case.dynamic.time_step)
     r["step"] = tm["per_step"]
@@ -138,6 +148,7 @@ def main():
               ("back-subst. [s]", "solve", ".4f"), ("LU of K and H [s]", "lu_kh", ".3f"),
               ("eig vacuum [s]", "eig_vacuum", ".3f"), ("eig water [s]", "eig_water", ".3f"),
               ("  back-substitutions", "applications", "d"),
+              ("eig water after vacuum [s]", "eig_water_shared", ".3f"),
               ("eig water-incomp. [s]", "eig_incompressible", ".3f"), ("eig all three [s]", "eig_all", ".3f"),
               ("step LU [s]", "step_lu", ".3f"), ("step back-subst. [s]", "step_solve", ".4f"),
               ("time step [s]", "step", ".4f"), ("peak memory [MB]", "peak_rss_mb", ".0f"), ("total [s]", "total", ".2f")]
@@ -146,6 +157,7 @@ def main():
     cols += [("ratio assembly / LU (<= 0.3)", lambda r: f"{r['assembly'] / r['lu']:.2f}"),
              ("ratio water eig / LU (<= 1.5)", lambda r: f"{r['eig_water'] / r['lu']:.2f}"),
              ("ratio step / back-subst. (<= 1.3)", lambda r: f"{r['step'] / r['step_solve']:.2f}"),
+             ("  water eig after vacuum / LU", lambda r: f"{r['eig_water_shared'] / r['lu']:.2f}"),
              ("water f1 [Hz]", lambda r: f"{r['f_water'][0]:.5f}")]
     w = max(len(c) for c, _ in cols)
     print(f"{'':<{w}}  " + "  ".join(f"{'level ' + str(i):>12}" for i in range(len(rows))))

@@ -133,6 +133,16 @@ def field_values(xy: np.ndarray, pivot) -> np.ndarray:
                      np.stack([Y, -X], 1), np.stack([X, Y], 1)])
 
 
+def field_loads(moments: np.ndarray, pivot) -> np.ndarray:
+    """f_s = int rho F . v of the four fields of `field_values`, (4, 2 nn) interleaved, from the
+    nodal moments (m0, mx, my) of `assembly.p2_moments` (exact: the fields are linear)."""
+    m0, mx, my = moments
+    X, Y = mx - pivot[0] * m0, my - pivot[1] * m0            # int rho N_i (x - xO), (y - yO)
+    zero = np.zeros_like(m0)
+    return np.stack([np.stack([m0, zero], 1), np.stack([zero, m0], 1),
+                     np.stack([Y, -X], 1), np.stack([X, Y], 1)]).reshape(4, -1)
+
+
 def ply_matrices(case: Case) -> tuple[np.ndarray, np.ndarray]:
     """D (N, 3, 3) and density (N,) of each ply."""
     Ds, rhos = [], []
@@ -161,9 +171,7 @@ def assemble(case: Case, mesh: Mesh, water: bool = True, stiffness_factor: float
 
     Ds, rhos = ply_matrices(case)
     K = asm.elasticity_stiffness(u_nodes, tri6, stiffness_factor * Ds[ply_of - 1], pattern=pattern)
-    # f_s = int rho F . v for the four linear fields (exact: they lie in the P2 space).
-    fs_basis = asm.p2_mass_times_field(u_nodes, tri6, rhos[ply_of - 1],
-                                       field_values(u_nodes, case.fin.pivot))[:, u_free]
+    fs_basis = field_loads(asm.p2_moments(u_nodes, tri6, rhos[ply_of - 1]), case.fin.pivot)[:, u_free]
     M = asm.vector_mass(u_nodes, tri6, rhos[ply_of - 1], pattern=pattern)
 
     x_tip = case.fin.root[0] + case.fin.length

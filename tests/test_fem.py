@@ -206,3 +206,23 @@ def test_unique_inverse_matches_numpy():
         u_ref, inv_ref = np.unique(keys, return_inverse=True)
         np.testing.assert_array_equal(u, u_ref)
         np.testing.assert_array_equal(inv, inv_ref.ravel())
+
+
+def test_frame_loads_are_the_mass_moments_of_the_fin(fin_free):
+    """Summed over the nodes, the loads of the unit fields are the fin's mass and its first
+    moments about the pivot (rectangular plies: closed form)."""
+    s = fin_free
+    case = s.case
+    rho = case.materials["ply"].density
+    (x0, y0), (xO, yO) = case.fin.root, case.fin.pivot
+    mass = mx = my = 0.0
+    y = y0
+    for p in case.fin.layers:
+        m = rho * p.length * p.thickness
+        mass, mx, my = mass + m, mx + m * (x0 + p.length / 2 - xO), my + m * (y + p.thickness / 2 - yO)
+        y += p.thickness
+    f = s.fs_basis.reshape(4, -1, 2).sum(axis=1)     # clamp=False: every node is free
+    np.testing.assert_allclose(f[0], [mass, 0.0], atol=1e-12 * mass)
+    np.testing.assert_allclose(f[1], [0.0, mass], atol=1e-12 * mass)
+    np.testing.assert_allclose(f[2], [my, -mx], rtol=1e-10, atol=1e-12 * abs(mx))
+    np.testing.assert_allclose(f[3], [mx, my], rtol=1e-10, atol=1e-12 * abs(mx))

@@ -175,7 +175,8 @@ def p1_gradients(points, tri):
 def p1_laplace(points, tri, coef, dof_map=None, geo=None, pattern: Pattern | None = None) -> sp.csr_matrix:
     """int coef grad phi . grad psi dx, P1, coef scalar; geo = p1_gradients(points, tri)."""
     g, area = geo or p1_gradients(points, tri)
-    Ke = np.matmul(g, g.transpose(0, 2, 1)) * (coef * area)[:, None, None]
+    gx, gy = g[:, :, 0], g[:, :, 1]
+    Ke = (gx[:, :, None] * gx[:, None, :] + gy[:, :, None] * gy[:, None, :]) * (coef * area)[:, None, None]
     return (pattern or Pattern(tri, len(points), dof_map)).scalar(Ke)
 
 
@@ -208,18 +209,24 @@ def p1_grad_dot_field(points, tri, F_centroid, geo=None) -> np.ndarray:
     return out.reshape(F_centroid.shape[:-2] + (len(points),))
 
 
-def p2_mass_times_field(nodes, tri6, rho, F_nodal) -> np.ndarray:
-    """int rho F . v dx for a P2 vector field given at the nodes: F_nodal (k, nn, 2) ->
-    (k, 2 nn) interleaved. Exact for any F in the P2 space (a linear F included)."""
+# W0[i, v] = int N_i lambda_v over the reference triangle: P2 shape i against barycentric v.
+_W0 = np.einsum("q,qi,qv->iv", _W4, p2_shape(_XI4)[0],
+                np.stack([1 - _XI4[:, 0] - _XI4[:, 1], _XI4[:, 0], _XI4[:, 1]], axis=1))
+
+
+def p2_moments(nodes, tri6, rho) -> np.ndarray:
+    """(3, nn): int rho N_i, int rho N_i x, int rho N_i y for every P2 node i. Exact.
+
+    With them the load of any linear field F = a + G x is int rho F N_i = a m0_i + G (mx_i, my_i).
+    """
     _, det = affine_jacobians(nodes, tri6[:, :3])
-    nk, nn = F_nodal.shape[0], len(nodes)
-    F = F_nodal.transpose(1, 0, 2).reshape(nn, 2 * nk)        # [node, (k, c)]
-    Fe = F[tri6.T].reshape(6, -1)                             # [j, (e, k, c)]
-    fe = (_M0 @ Fe).reshape(6, len(tri6), 2 * nk) * (rho * np.abs(det))[None, :, None]
-    fe = np.ascontiguousarray(fe.transpose(2, 1, 0))          # [(k, c), e, i]
+    w = rho * np.abs(det)
+    xv = nodes[tri6[:, :3]]                                  # (ne, 3, 2) vertices
+    first = np.einsum("iv,evd->dei", _W0, xv) * w[None, :, None]   # (2, ne, 6)
+    zeroth = np.outer(w, _W0.sum(axis=1))                    # (ne, 6): int N_i = sum_v W0[i, v]
     idx = tri6.ravel()
-    out = np.stack([np.bincount(idx, f.ravel(), minlength=nn) for f in fe])   # [(k, c), node]
-    return out.reshape(nk, 2, nn).transpose(0, 2, 1).reshape(nk, 2 * nn)
+    nn = len(nodes)
+    return np.stack([np.bincount(idx, v.ravel(), minlength=nn) for v in (zeroth, first[0], first[1])])
 
 
 def interface_coupling(u_nodes, p_points, edges_u, edges_p, normals, u_map=None, p_map=None) -> sp.csr_matrix:
