@@ -6,10 +6,10 @@ have symmetric patterns on one mesh. One nested-dissection ordering of the mesh'
 ordering restricted to its dofs. SuperLU then factorises the permuted matrix in its natural
 order, in symmetric mode (diagonal pivots preferred, threshold 0.01).
 
-On the default 5-ply case the ordering costs 0.37 s and the coupled LU falls from 0.69 s
-(SuperLU's own minimum degree on A^T + A) to 0.39 s; on a mesh 4x finer 1.6 s and
-8.4 s -> 4.0 s (bench/RESULTS.md). Without an ordering `factorize` falls back to that
-minimum degree.
+The node graph comes from the assembly patterns (`System.node_graph`). On the default 5-ply
+case METIS takes 0.34 s and the coupled LU falls from 0.73 s (SuperLU's own minimum degree
+on A^T + A) to 0.37 s; on a mesh 4x finer 1.6 s and 5.6 s -> 2.2 s (bench/RESULTS.md).
+Without an ordering `factorize` falls back to that minimum degree.
 """
 
 from __future__ import annotations
