@@ -227,7 +227,8 @@ def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
     OP = (A - sigma B)^-1 B, nu = 1 / (omega^2 - sigma): the modes nearest sigma are the
     lowest. With a free pool side H is regular and sigma = 0, where A is block triangular;
     with every side rigid H is singular (the pressure level), and sigma = -(2 pi shift_hz)^2,
-    below every mode, keeps A - sigma B regular at the price of an LU of the coupled matrix.
+    below every mode, keeps A - sigma B regular at the price of an LU of the coupled matrix;
+    the zero-frequency uniform-pressure state of such a closed pool is not reported.
     """
     if not sys_.has_water:
         raise SolverError("the system was assembled without water")
@@ -237,7 +238,8 @@ def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
     t0 = time.perf_counter()
     sc = CoupledScaling.of(sys_)
     nu_, n = sys_.n_u, sys_.n_u + sys_.n_p
-    if _pressure_fixed(sys_):
+    closed = not _pressure_fixed(sys_)
+    if not closed:
         # sigma = 0: A = [K sC; 0 rsH] is block upper triangular, so OP = A^-1 B needs only the
         # factors of K and H (shared with the other media), not an LU of the coupled matrix.
         sigma = 0.0
@@ -257,8 +259,14 @@ def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
         def apply(x):
             return lu.solve(B @ x)
     t1 = time.perf_counter()
-    nu, X, count = _largest(apply, n, k, "water")
+    # A closed pool (every side rigid) has a zero-frequency state, a uniform pressure with
+    # nothing moving (H p = 0, C p = 0): it is found first and left out of the k modes.
+    nu, X, count = _largest(apply, n, k + closed, "water")
     lam = sigma + 1.0 / nu
+    if closed:
+        static = np.abs(lam) < 1e-6 * abs(sigma)
+        keep = np.argsort(np.where(static, np.inf, lam))[:k]
+        lam, X = lam[keep], X[:, keep]
     if np.any(lam <= 0):
         raise SolverError(f"water eigen-solve gave a negative eigenvalue omega^2 = {lam.min():.6g}: "
                           "the coupled model is not right")

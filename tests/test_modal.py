@@ -86,6 +86,23 @@ def test_pool_modes_of_another_pool_and_sound_speed():
     np.testing.assert_allclose(pool[:3], ref, rtol=5e-3)
 
 
+def test_closed_pool_leaves_out_its_uniform_pressure_state():
+    """Every side rigid: H is singular (a uniform pressure, nothing moving, is a zero-frequency
+    state), the solve shifts below zero and leaves that state out. The first pool mode is then
+    the rigid-box mode f_10 = c0 / (2 L) = 145 Hz; the rigid lid only adds to the fin's
+    added mass, so its modes come out slightly lower than under a free surface."""
+    closed = "pool: {boundaries: {top: rigid, bottom: rigid, left: rigid, right: rigid}}\n"
+    coarse = "mesh: {fin_size: 2.9e-3}\n"
+    _, s = built(((0.8, 0), (0.6, 90)), coarse + closed)
+    _, s_free = built(((0.8, 0), (0.6, 90)), coarse)
+    r, free = modal.solve_water(s, 8), modal.solve_water(s_free, 8)
+    assert np.all(r.frequency > 0.1) and np.all(r.residual < 1e-10)
+    pool = r.frequency[r.fin_energy_fraction < 0.5]
+    assert pool[0] == pytest.approx(1450.0 / (2 * 5.0), rel=5e-3)
+    fin, fin_free = r.frequency[r.fin_energy_fraction > 0.5][:4], free.frequency[free.fin_energy_fraction > 0.5][:4]
+    assert np.all(fin < fin_free) and np.all(fin > 0.98 * fin_free)
+
+
 @pytest.fixture(scope="module")
 def wet_2ply():
     _, s = built(((0.8, 0), (0.6, 90)), "mesh: {fin_size: 2.9e-3}\n")
