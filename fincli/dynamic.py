@@ -25,7 +25,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
 from .config import Kinematics
-from .modal import CoupledScaling, SolverError, coupled_blocks, coupled_damping, factorize
+from .modal import CoupledScaling, SolverError, coupled_blocks, coupled_damping, factorize, static_response
 from .system import System
 
 
@@ -97,7 +97,7 @@ class Integrator:
     """
 
     def __init__(self, M, C, K, dt: float, par: AlphaParameters, perm=None):
-        # Row-major copies for the products of every step.
+        # The products of every step want CSR (what coupled_operators gives; tocsr is then free).
         self.M, self.K = M.tocsr(), K.tocsr()
         self.C = C.tocsr() if C is not None else None
         self.dt, self.par = dt, par
@@ -156,16 +156,11 @@ def coupled_operators(sys_: System, mass_damping=0.0, stiffness_damping=0.0) -> 
 def quasi_static_state(sys_: System, ops: CoupledOperators, motion: Motion, t0: float = 0.0):
     """x0, v0 from the static coupled problem K_g x = F(t0), K_g v = dF/dt(t0).
 
-    K_g is block upper triangular: H p = f_p first, then K u = f_s - C p.
+    K_g is block upper triangular (`modal.static_response`).
     """
-    luK, luH = sys_.factor("K"), sys_.factor("H")
-    sc = ops.scaling
-
     def static(coef):
-        fs, fp = coef @ sys_.fs_basis, coef @ sys_.fp_basis
-        p = luH.solve(fp)
-        u = luK.solve(fs - sys_.C @ p)
-        return np.concatenate([u, p / sc.s])
+        u, p = static_response(sys_, coef @ sys_.fs_basis, coef @ sys_.fp_basis)
+        return np.concatenate([u, p / ops.scaling.s])
 
     return static(motion.load_coefficients(t0)), static(motion.load_coefficient_rates(t0))
 

@@ -111,9 +111,13 @@ def _largest(apply, n: int, k: int, what: str) -> tuple[np.ndarray, np.ndarray, 
         bad = 1.0 / nu[np.argmax(np.abs(nu.imag) / np.abs(nu))]
         raise SolverError(f"{what} eigen-solve gave a complex eigenvalue omega^2 = {bad:.6g}: "
                           "the coupled model is not right")
+    return nu.real, _phase_aligned(X).real, count
+
+
+def _phase_aligned(X: np.ndarray) -> np.ndarray:
+    """Each column turned in the complex plane so that its largest entry is real and positive."""
     idx = np.argmax(np.abs(X), axis=0)
-    X = (X * np.exp(-1j * np.angle(X[idx, np.arange(X.shape[1])]))).real
-    return nu.real, X, count
+    return X * np.exp(-1j * np.angle(X[idx, np.arange(X.shape[1])]))
 
 
 def solve_vacuum(sys_: System, k: int) -> ModalResult:
@@ -243,13 +247,13 @@ def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
         # sigma = 0: A = [K sC; 0 rsH] is block upper triangular, so OP = A^-1 B needs only the
         # factors of K and H (shared with the other media), not an LU of the coupled matrix.
         sigma = 0.0
-        luK, luH = sys_.factor("K"), sys_.factor("H")
-        M, Q, C, CT, s = sys_.M, sys_.Q, sys_.C.tocsr(), sys_.C.T.tocsr(), sc.s
+        sys_.factor("K"), sys_.factor("H")       # made here, so that the timings say so
+        M, Q, CT, s = sys_.M, sys_.Q, sys_.C.T.tocsr(), sc.s
 
-        def apply(x):
+        def apply(x):      # [u; q] -> A^-1 B [u; q], with p = s q
             xu, xq = x[:nu_], x[nu_:]
-            b = luH.solve(Q @ xq - (CT @ xu) / s)
-            return np.concatenate([luK.solve(M @ xu - s * (C @ b)), b])
+            u, p = static_response(sys_, M @ xu, s * (Q @ xq) - CT @ xu)
+            return np.concatenate([u, p / s])
         A, B = coupled_products(sys_, sc)
     else:
         A, B = coupled_blocks(sys_, sc)
@@ -273,7 +277,6 @@ def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
     order = np.argsort(lam)
     omega2, X = lam[order], X[:, order]
     res = backward_error(A, B, X, omega2)
-    nu_ = sys_.n_u
     u, p = X[:nu_], sc.s * X[nu_:]
     # Normalise: u^T M u + p^T H p / omega^4 = 1 (mass normalisation when p = 0).
     norm = np.einsum("ik,ik->k", u, sys_.M @ u) + np.einsum("ik,ik->k", p, sys_.H @ p) / omega2 ** 2
@@ -284,6 +287,13 @@ def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
     _check_residuals("water", res)
     return ModalResult("water", omega2, u, p, fin_energy_fraction(sys_, u, p), res,
                        {"factorize": t1 - t0, "eigensolve": t2 - t1}, applications=count)
+
+
+def static_response(sys_: System, fs: np.ndarray, fp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """u, p of [K C; 0 H] [u; p] = [fs; fp], unscaled: block upper triangular, so H p = fp,
+    then K u = fs - C p, with the shared factors of H and K."""
+    p = sys_.factor("H").solve(fp)
+    return sys_.factor("K").solve(fs - sys_.C @ p), p
 
 
 def _pressure_fixed(sys_: System) -> bool:
@@ -333,9 +343,7 @@ def solve_water_damped(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResu
     lam, X = lam[keep], Z[:n, keep]
     if np.any(lam.real > 1e-9 * np.abs(lam)):
         raise SolverError("damped water eigen-solve gave a growing mode: the absorbing sides are not right")
-    # Phase: the largest component real and positive.
-    idx = np.argmax(np.abs(X), axis=0)
-    X = X * np.exp(-1j * np.angle(X[idx, np.arange(k)]))
+    X = _phase_aligned(X)
     AX, BX, DX = A @ X, B @ X, D @ X
     res = np.linalg.norm(AX + DX * lam + BX * lam ** 2, axis=0) / (
         (_norm1(A) + np.abs(lam) * _norm1(D) + np.abs(lam) ** 2 * _norm1(B)) * np.linalg.norm(X, axis=0))
