@@ -93,7 +93,6 @@ def one_level(scale: float, steps: int) -> dict:
     r["eig_vacuum"], _ = best_of(lambda: cold(modal.solve_vacuum), 3)
     r["eig_water"], wres = best_of(lambda: cold(modal.solve_water), 3)
     r["eig_incompressible"], _ = best_of(lambda: cold(modal.solve_incompressible), 3)
-    s.drop_factors()
     r["eig_all"], (_, runs) = best_of(lambda: (s.drop_factors(), [modal.solve(s, m, 8) for m in MEDIA]), 3)
     r["eig_water_shared"] = sum(runs[1].timings.values())
     s.drop_factors()

@@ -63,18 +63,20 @@ class Pattern:
         for c in range(2):
             for d in range(2):
                 data[:, c, d] = self._sum(component(c, d))
-        return sp.bsr_matrix((data, self.indices, self.indptr), shape=(2 * self.n, 2 * self.n)).tocsr()
+        return self._from_blocks(data)
 
     def vector_diagonal(self, vals: np.ndarray) -> sp.csr_matrix:
         """vals (ne, a, a) of a scalar form -> the form on each component, (2n, 2n), without
-        entries between the components (nor the exact zeros a P2 mass has between a vertex
-        and the midpoints of its edges)."""
-        m = self._sum(vals)
-        zero = np.zeros_like(m)
-        blocks = np.stack([m, zero, zero, m], axis=1).reshape(-1, 2, 2)
-        A = sp.bsr_matrix((blocks, self.indices, self.indptr), shape=(2 * self.n, 2 * self.n)).tocsr()
+        entries between the components."""
+        data = np.zeros((self.nnz, 2, 2))
+        data[:, 0, 0] = data[:, 1, 1] = self._sum(vals)
+        A = self._from_blocks(data)
         A.eliminate_zeros()
         return A
+
+    def _from_blocks(self, data: np.ndarray) -> sp.csr_matrix:
+        """(nnz, 2, 2) node blocks on the pattern -> CSR over the interleaved dofs."""
+        return sp.bsr_matrix((data, self.indices, self.indptr), shape=(2 * self.n, 2 * self.n)).tocsr()
 
 
 def reduced_numbering(n: int, free: np.ndarray | None) -> np.ndarray | None:
