@@ -89,6 +89,45 @@ class AlphaParameters:
         return cls(am, af, 0.25 * (1 - am + af) ** 2, 0.5 - am + af)
 
 
+@dataclass(frozen=True)
+class StepCoefficients:
+    """The scalars of one generalized-alpha step, shared by the sparse and the dense integrators.
+
+    With a_{n+1} = c1 (x_{n+1} - x_n) - c2 v_n - c3 a_n and v_{n+1} = v_n + dt ((1 - g) a_n + g a_{n+1}),
+    the balance at n+1-alpha is S x_{n+1} = f + M (mx x + mv v + ma a) + C (cx x + cv v + ca a)
+    - alpha_f K x, with S = (1 - alpha_m) c1 M + (1 - alpha_f) g c1 dt C + (1 - alpha_f) K.
+    """
+
+    dt: float
+    par: AlphaParameters
+
+    @property
+    def c(self):
+        b, dt = self.par.beta, self.dt
+        return 1 / (b * dt * dt), 1 / (b * dt), 1 / (2 * b) - 1
+
+    def lhs(self, M, C, K):
+        p, (c1, _, _) = self.par, self.c
+        S = (1 - p.alpha_m) * c1 * M + (1 - p.alpha_f) * K
+        if C is not None:
+            S = S + (1 - p.alpha_f) * p.gamma * c1 * self.dt * C
+        return S
+
+    @property
+    def mass_terms(self):
+        """(mx, mv, ma): the mass matrix's share of the right-hand side."""
+        p, (c1, c2, c3) = self.par, self.c
+        return (1 - p.alpha_m) * c1, (1 - p.alpha_m) * c2, (1 - p.alpha_m) * c3 - p.alpha_m
+
+    @property
+    def damping_terms(self):
+        """(cx, cv, ca): the damping matrix's share of the right-hand side."""
+        p, dt, (c1, c2, c3) = self.par, self.dt, self.c
+        g = p.gamma
+        return ((1 - p.alpha_f) * g * c1 * dt, (1 - p.alpha_f) * (g * c2 * dt - 1) - p.alpha_f,
+                -(1 - p.alpha_f) * dt * (1 - g - g * c3))
+
+
 class Integrator:
     """Constant-step generalized-alpha for M a + C v + K x = f, one LU of the step matrix.
 
@@ -101,31 +140,32 @@ class Integrator:
         self.M, self.K = M.tocsr(), K.tocsr()
         self.C = C.tocsr() if C is not None else None
         self.dt, self.par = dt, par
-        b, g = par.beta, par.gamma
-        self.c1, self.c2, self.c3 = 1 / (b * dt * dt), 1 / (b * dt), 1 / (2 * b) - 1
-        lhs = (1 - par.alpha_m) * self.c1 * M + (1 - par.alpha_f) * K
-        if C is not None:
-            lhs = lhs + (1 - par.alpha_f) * g * self.c1 * dt * C
+        self.co = StepCoefficients(dt, par)
+        self.c1, self.c2, self.c3 = self.co.c
         t0 = time.perf_counter()
-        self.lu = factorize(lhs, perm)
+        self.lu = factorize(self.co.lhs(M, C, K), perm)
         self.factor_time = time.perf_counter() - t0
 
     def step(self, x, v, a, f):
         """Advance one step with f = f(t_{n+1-alpha_f}); returns (x, v, a) at n+1."""
         p, dt, c1, c2, c3 = self.par, self.dt, self.c1, self.c2, self.c3
         g = p.gamma
-        mvec = (1 - p.alpha_m) * (c1 * x + c2 * v + c3 * a) - p.alpha_m * a
-        rhs = f + self.M @ mvec
+        mx, mv, ma = self.co.mass_terms
+        rhs = f + self.M @ (mx * x + mv * v + ma * a)
         if self.C is not None:
-            cvec = (1 - p.alpha_f) * (g * c1 * dt * x + (g * c2 * dt - 1) * v
-                                      - dt * (1 - g - g * c3) * a) - p.alpha_f * v
-            rhs += self.C @ cvec
+            cx, cv, ca = self.co.damping_terms
+            rhs += self.C @ (cx * x + cv * v + ca * a)
         if p.alpha_f:
             rhs -= p.alpha_f * (self.K @ x)
         x1 = self.lu.solve(rhs)
         a1 = c1 * (x1 - x) - c2 * v - c3 * a
         v1 = v + dt * ((1 - g) * a + g * a1)
         return x1, v1, a1
+
+
+def scheme_parameters(d) -> AlphaParameters:
+    """The case's time-stepping scheme (`dynamic.scheme`, `dynamic.rho_inf`)."""
+    return AlphaParameters.newmark() if d.scheme == "newmark" else AlphaParameters.generalized_alpha(d.rho_inf)
 
 
 # ----------------------------------------------------------------------------- the coupled run
@@ -236,10 +276,8 @@ def large_deflection_warning(tip: np.ndarray, fin_length: float) -> str | None:
 
 def run(sys_: System, duration: float | None = None, time_step: float | None = None,
         progress=None) -> tuple[dict, dict, dict]:
-    """Integrate the case's dynamic analysis. Returns (histories, cycle summary, timings).
-
-    histories: time, pitch, heave, thrust, lift, moment (fin frame), force_x_pool,
-    force_y_pool, tip_displacement (nt, 2), snapshots snap_time, snap_u, snap_p.
+    """Integrate the case's dynamic analysis on every dof (`dynamic.solver: full`, the reference).
+    Returns (histories, cycle summary, timings); see `histories`.
     """
     case = sys_.case
     d = case.dynamic
@@ -252,7 +290,7 @@ def run(sys_: System, duration: float | None = None, time_step: float | None = N
     tm = {}
     t0 = time.perf_counter()
     ops = coupled_operators(sys_, d.damping_mass, d.damping_stiffness)
-    par = AlphaParameters.newmark() if d.scheme == "newmark" else AlphaParameters.generalized_alpha(d.rho_inf)
+    par = scheme_parameters(d)
     integ = Integrator(ops.M, ops.C, ops.K, dt, par, sys_.order("coupled"))
     tm["factorize"] = integ.factor_time
     if d.start == "quasi-static":
@@ -270,14 +308,13 @@ def run(sys_: System, duration: float | None = None, time_step: float | None = N
     times = np.arange(n_steps + 1) * dt
     forces = np.empty((n_steps + 1, 3))
     tip = np.empty((n_steps + 1, 2))
-    snaps_t, snaps_u, snaps_p = [], [], []
+    snaps_u, snaps_p = [], []
 
     def record(i, x):
         q = x[nu:]
         forces[i] = rows @ q
         tip[i] = x[ix], x[iy]
         if i % d.save_every == 0:
-            snaps_t.append(times[i])
             snaps_u.append(sys_.expand_u(x[:nu]))
             snaps_p.append(sys_.expand_p(s * q))
 
@@ -294,7 +331,19 @@ def run(sys_: System, duration: float | None = None, time_step: float | None = N
             progress(i, n_steps)
     tm["stepping"] = time.perf_counter() - t1
     tm["per_step"] = tm["stepping"] / max(n_steps, 1)
+    out, summary = histories(motion, times, forces, tip, np.array(snaps_u), np.array(snaps_p),
+                             d.save_every, d.kinematics.frequency)
+    return out, summary, tm
 
+
+def histories(motion: Motion, times: np.ndarray, forces: np.ndarray, tip: np.ndarray,
+              snap_u: np.ndarray, snap_p: np.ndarray, save_every: int, frequency: float) -> tuple[dict, dict]:
+    """The histories of a run from the fluid's load (R_x, R_y, M_z) (nt, 3) in the fin frame,
+    the tip (nt, 2) and the field snapshots of every `save_every`-th step; and their cycle summary.
+
+    histories: time, pitch, heave, thrust = -R_x, lift = R_y, moment = M_z (fin frame),
+    force_x_pool, force_y_pool (turned by theta), tip_displacement (nt, 2), snap_time, snap_u, snap_p.
+    """
     theta = motion.theta(times)
     Rx, Ry, Mz = forces.T
     out = {
@@ -303,8 +352,8 @@ def run(sys_: System, duration: float | None = None, time_step: float | None = N
         "force_x_pool": np.cos(theta) * Rx - np.sin(theta) * Ry,
         "force_y_pool": np.sin(theta) * Rx + np.cos(theta) * Ry,
         "tip_displacement": tip,
-        "snap_time": np.array(snaps_t), "snap_u": np.array(snaps_u), "snap_p": np.array(snaps_p),
+        "snap_time": times[::save_every], "snap_u": snap_u, "snap_p": snap_p,
     }
     summary = cycle_summary(times, {"thrust": out["thrust"], "lift": out["lift"],
-                                    "moment": out["moment"]}, d.kinematics.frequency)
-    return out, summary, tm
+                                    "moment": out["moment"]}, frequency)
+    return out, summary
