@@ -10,7 +10,9 @@
                           with absorbing sides also damping_ratio [1], u_imag, p_imag
     /dynamic/             time [s], pitch [rad], heave [m], thrust, lift [N/m], moment [N m/m],
                           force_x_pool, force_y_pool [N/m], tip_displacement (nt, 2) [m],
-                          snapshots/{time, u, p}; attrs: per-cycle summary
+                          snapshots/{time, u, p}; attrs: per-cycle summary, solver (reduced |
+                          full), basis_size, error_estimate (reduced: the change against a larger
+                          basis, relative to each series' peak; full: NaN)
 
 A writer works on a temporary file beside the target and renames it over the target only
 when everything is written, with `complete` set last: a crash or Ctrl-C leaves the earlier
@@ -48,7 +50,12 @@ class ResultError(RuntimeError):
 
 
 def _dataset(g, name, data, units, compress=False, **attrs):
-    kw = {"compression": "gzip", "compression_opts": 4, "shuffle": True} if compress and np.size(data) > 1024 else {}
+    """A dataset with its units. `compress`: gzip for large integer arrays (the mesh's
+    connectivity shrinks several times); floating-point fields are stored as they are (on the
+    A-5L snapshots gzip saved 20 % of 85 MB for 1.4 s of a 2.5 s run)."""
+    data = np.asarray(data)
+    kw = ({"compression": "gzip", "compression_opts": 4, "shuffle": True}
+          if compress and data.size > 1024 and data.dtype.kind in "iub" else {})
     d = g.create_dataset(name, data=data, **kw)
     d.attrs["units"] = units
     for k, v in attrs.items():
@@ -174,6 +181,16 @@ class ResultWriter:
             g.attrs[k] = v
 
 
+def solver_description(attrs) -> str:
+    """'reduced solver, 24 vectors, error estimate 1.9e-06' or 'full solver, 105321 dofs'."""
+    solver = attrs.get("solver", "full")
+    if solver == "reduced":
+        return (f"reduced solver, {int(attrs['basis_size'])} vectors, error estimate "
+                f"{float(attrs['error_estimate']):.1e} of each series' peak")
+    size = attrs.get("basis_size")
+    return "full solver" + (f", {int(size)} dofs" if size is not None else "")
+
+
 def open_result(path: str | Path) -> h5py.File:
     """Open a complete fincli result for reading; a clear error otherwise."""
     path = Path(path)
@@ -211,6 +228,7 @@ def describe(path: str | Path) -> str:
             t = g["time"][()]
             lines.append(f"  dynamic: {len(t) - 1} steps to {t[-1]:.4g} s, {g.attrs.get('scheme', '?')}, "
                          f"start {g.attrs.get('start', '?')}, {len(g['snapshots/time'])} snapshots")
+            lines.append(f"    {solver_description(g.attrs)}")
             for q, u in (("thrust", "N/m"), ("lift", "N/m"), ("moment", "N m/m")):
                 y = g[q][()]
                 lines.append(f"    {q:<7} mean {y.mean():>10.4g}  peak {y[np.argmax(np.abs(y))]:>10.4g}  "

@@ -65,18 +65,24 @@ class System:
     def expand_u(self, u: np.ndarray) -> np.ndarray:
         """Reduced displacement(s) (nu,) or (nu, k) -> nodal (nn, 2) or (k, nn, 2)."""
         u = np.asarray(u)
-        full = np.zeros((2 * len(self.u_nodes),) + u.shape[1:], dtype=u.dtype)
-        full[self.u_free] = u
         if u.ndim == 1:
+            full = np.zeros(2 * len(self.u_nodes), dtype=u.dtype)
+            full[self.u_free] = u
             return full.reshape(-1, 2)
-        return np.moveaxis(full, 1, 0).reshape(u.shape[1], -1, 2)
+        full = np.zeros((u.shape[1], 2 * len(self.u_nodes)), dtype=u.dtype)
+        full[:, self.u_free] = u.T
+        return full.reshape(u.shape[1], -1, 2)
 
     def expand_p(self, p: np.ndarray) -> np.ndarray:
         """Reduced pressure(s) (np,) or (np, k) -> per pressure node (npn,) or (k, npn)."""
         p = np.asarray(p)
-        full = np.zeros((len(self.p_vertices),) + p.shape[1:], dtype=p.dtype)
-        full[self.p_free] = p
-        return full if p.ndim == 1 else full.T
+        if p.ndim == 1:
+            full = np.zeros(len(self.p_vertices), dtype=p.dtype)
+            full[self.p_free] = p
+            return full
+        full = np.zeros((p.shape[1], len(self.p_vertices)), dtype=p.dtype)
+        full[:, self.p_free] = p.T
+        return full
 
     def set_order(self, perm: np.ndarray) -> None:
         """Use a stored coupled ordering (see `order`)."""
