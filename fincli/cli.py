@@ -216,6 +216,10 @@ def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                 output: Optional[Path] = OUTPUT, mesh_dir: str = MESH_DIR,
                 duration: Optional[float] = typer.Option(None, "--duration", help="Simulated time, in s."),
                 time_step: Optional[float] = typer.Option(None, "--time-step", help="Time step, in s."),
+                solver: Optional[str] = typer.Option(
+                    None, "--solver", help="reduced (a reduced model, the default) or full (every dof)."),
+                tolerance: Optional[float] = typer.Option(
+                    None, "--tolerance", help="Reduced solver: output error aimed at, relative to each series' peak."),
                 fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE,
                 timings: bool = typer.Option(False, "--timings", help="Print phase timings.")):
     """Heave + pitch response in the ankle's frame: thrust, lift and moment histories."""
@@ -224,13 +228,16 @@ def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
         from .runs import run_dynamic
 
         case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size},
-                                        dynamic={"duration": duration, "time_step": time_step}))
+                                        dynamic={"duration": duration, "time_step": time_step,
+                                                 "solver": solver, "tolerance": tolerance}))
         out = output or case.output_path
-        dt = case.dynamic.time_step
-        typer.echo(f"{case.name}: {len(case.fin.layers)} plies, {case.dynamic.duration:g} s at dt = {dt:g} s "
-                   f"({case.dynamic.scheme}, start {case.dynamic.start})", err=True)
-        with step_progress(dt) as progress:
-            r = run_dynamic(case, out, mesh_dir, progress=progress, status=_status)
+        d = case.dynamic
+        typer.echo(f"{case.name}: {len(case.fin.layers)} plies, {d.duration:g} s at dt = {d.time_step:g} s "
+                   f"({d.scheme}, start {d.start}, {d.solver} solver)", err=True)
+        with step_progress(d.time_step) as progress:
+            r = run_dynamic(case, out, mesh_dir, progress=progress, status=_status,
+                            warn=lambda m: typer.echo(f"warning: {m}", err=True))
+        typer.echo(format_solver_line(r["info"]))
         typer.echo(format_dynamic_summary(case.name, r["histories"], r["summary"]))
         warn = large_deflection_warning(r["histories"]["tip_displacement"], case.fin.length)
         if warn:
@@ -262,6 +269,16 @@ def step_progress(dt: float):
                 bar.update(state["task"], completed=i, t=i * dt, rate=i / elapsed if elapsed > 0 else 0.0)
 
         yield progress
+
+
+def format_solver_line(info: dict) -> str:
+    """Which solver made the history, and how sure it is."""
+    if info["solver"] == "full":
+        return f"solver: full ({info['basis_size']} dofs)"
+    return (f"solver: reduced, {info['basis_size']} vectors ({info['blocks']} Krylov blocks, "
+            f"{info['resolved_modes']} modes below {info['resolved_below']:.3g} Hz integrated, the rest "
+            f"quasi-static); error estimate {info['error_estimate']:.1e} of each series' peak "
+            f"(tolerance {info['tolerance']:.0e})")
 
 
 def format_dynamic_summary(name: str, h: dict, summary: dict) -> str:

@@ -67,6 +67,8 @@ DEFAULTS: dict[str, Any] = {
         "start": "quasi-static",
         "damping": {"mass": 0.0, "stiffness": 0.0},
         "save_every": 10,
+        "solver": "reduced",
+        "tolerance": 1.0e-5,
     },
     "output": "results/{name}.h5",
 }
@@ -138,6 +140,8 @@ class Dynamic:
     damping_mass: float
     damping_stiffness: float
     save_every: int
+    solver: str = "reduced"      # reduced | full
+    tolerance: float = 1e-5      # reduced: output error against each series' peak
 
 
 @dataclass(frozen=True)
@@ -483,6 +487,8 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
         ck.number(d["damping"]["mass"], "dynamic.damping.mass", nonneg=True),
         ck.number(d["damping"]["stiffness"], "dynamic.damping.stiffness", nonneg=True),
         ck.integer(d["save_every"], "dynamic.save_every", 1),
+        ck.choice(d["solver"], "dynamic.solver", ("reduced", "full")),
+        ck.number(d["tolerance"], "dynamic.tolerance", lo=0, hi=1, lo_open=True, hi_open=True),
     )
     output = cfg["output"]
     if not isinstance(output, str) or not output:

@@ -18,7 +18,7 @@ import numpy as np
 import yaml
 
 from .dynamic import LARGE_DEFLECTION
-from .results import ResultError, open_result
+from .results import ResultError, open_result, solver_description
 
 FAMILIES = {"A": "0/90/0/90/0 (first ply along the fin)", "B": "90/0/90/0/90 (first ply spanwise)"}
 
@@ -312,7 +312,9 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
     dyn = [c for c in cases if c.dynamic is not None]
     if dyn:
         lines += ["## Thrust, lift and moment (paper Figs. 3-8)", "",
-                  "Fin frame, per metre of span: thrust T = -R_x, lift L = R_y, moment about the ankle.", ""]
+                  "Fin frame, per metre of span: thrust T = -R_x, lift L = R_y, moment about the ankle.", "",
+                  "Histories computed by: " + "; ".join(
+                      f"{c.name} {solver_description(c.dynamic['attrs'])}" for c in dyn) + ".", ""]
         for fam in sorted({c.family for c in dyn}):
             name = figure_histories(cases, fam, out)
             if name:

@@ -15,6 +15,7 @@ import numpy as np
 
 from . import dynamic as dyn
 from . import modal
+from . import reduced
 from .config import Case, ConfigError
 from .geometry import get_mesh, mesh_key
 from .results import ResultWriter
@@ -100,19 +101,40 @@ def run_modal(case: Case, media: tuple[str, ...], modes: int, output: str | Path
 
 def run_dynamic(case: Case, output: str | Path, mesh_dir: str | Path = "meshes",
                 duration: float | None = None, time_step: float | None = None,
-                progress=None, status=None) -> dict:
-    """Integrate the heave + pitch response and write /dynamic (and /mesh, /config)."""
+                progress=None, status=None, warn=None) -> dict:
+    """Integrate the heave + pitch response and write /dynamic (and /mesh, /config).
+
+    `dynamic.solver` chooses the reduced model (`reduced.run`) or the full one (`dynamic.run`);
+    a closed pool (no free side) has no reduced model and is solved on the full one."""
     say = status or (lambda msg: None)
+    warn = warn or (lambda msg: None)
     say("meshing and assembling")
     prep = prepare(case, mesh_dir, water=True)
-    say("time stepping")
-    out, summary, tm = dyn.run(prep.system, duration, time_step, progress)
-    prep.timings.update({f"dynamic {k}": v for k, v in tm.items()})
     d = case.dynamic
+    solver = d.solver
+    if solver == "reduced" and not modal._pressure_fixed(prep.system):
+        warn("the reduced solver needs a free pool side (H regular): solving on the full model")
+        solver = "full"
+    if solver == "reduced":
+        say("building the reduced model")
+        out, summary, tm, info = reduced.run(prep.system, duration, time_step, progress, status=status)
+    else:
+        say("time stepping")
+        out, summary, tm = dyn.run(prep.system, duration, time_step, progress)
+        info = {"solver": "full", "basis_size": prep.system.n_u + prep.system.n_p, "error_estimate": float("nan")}
+    prep.timings.update({f"dynamic {k}": v for k, v in tm.items()})
     attrs = {"scheme": d.scheme, "start": d.start,
-             "time_step": time_step or d.time_step, "duration": duration or d.duration}
+             "time_step": time_step or d.time_step, "duration": duration or d.duration,
+             **{k: info[k] for k in ("solver", "basis_size", "error_estimate")}}
+    if solver == "reduced":
+        attrs.update({"tolerance": info["tolerance"], "resolved_below": info["resolved_below"],
+                      "resolved_modes": info["resolved_modes"], "basis_blocks": info["blocks"]})
+        if not info["error_estimate"] <= info["tolerance"]:
+            warn(f"the reduced model's error estimate {info['error_estimate']:.2g} is above dynamic.tolerance "
+                 f"{info['tolerance']:.2g} (the basis stopped at {info['blocks']} blocks); "
+                 "compare with --solver full")
     with ResultWriter(output, case) as w:
         w.mesh(prep.system)
         w.dynamic(out, summary, attrs)
-    return {"histories": out, "summary": summary, "timings": prep.timings,
+    return {"histories": out, "summary": summary, "timings": prep.timings, "info": info,
             "system": prep.system, "output": str(output)}

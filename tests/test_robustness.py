@@ -142,7 +142,7 @@ SLOW_CASE = """fin:
     - {length: 0.6, angle: 90}
 mesh: {fin_size: 2.9e-3, far_size: 0.2}
 modal: {modes: 4, media: [vacuum]}
-dynamic: {duration: 500.0, time_step: 0.01}
+dynamic: {duration: 500.0, time_step: 0.01, solver: full}
 """
 
 
