@@ -216,6 +216,8 @@ def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                 output: Optional[Path] = OUTPUT, mesh_dir: str = MESH_DIR,
                 duration: Optional[float] = typer.Option(None, "--duration", help="Simulated time, in s."),
                 time_step: Optional[float] = typer.Option(None, "--time-step", help="Time step, in s."),
+                save_every: Optional[int] = typer.Option(
+                    None, "--save-every", help="Field snapshots every N steps (default: dynamic.save_every)."),
                 solver: Optional[str] = typer.Option(
                     None, "--solver", help="reduced (a reduced model, the default) or full (every dof)."),
                 tolerance: Optional[float] = typer.Option(
@@ -229,7 +231,8 @@ def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
 
         case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size},
                                         dynamic={"duration": duration, "time_step": time_step,
-                                                 "solver": solver, "tolerance": tolerance}))
+                                                 "save_every": save_every, "solver": solver,
+                                                 "tolerance": tolerance}))
         out = output or case.output_path
         d = case.dynamic
         typer.echo(f"{case.name}: {len(case.fin.layers)} plies, {d.duration:g} s at dt = {d.time_step:g} s "
