@@ -34,8 +34,10 @@ results/%.h5: configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
 report/README.md: $(CASES:%=results/%.h5) | $(STAMP)
 	$(BIN)/fin report $^ -o report
 
+## Phase timings of the solvers, and the reduced dynamic solver against the full one.
 bench: $(STAMP)
 	$(BIN)/python bench/bench.py
+	$(BIN)/python bench/reduced.py
 
 clean:
 	rm -rf results report meshes/*.msh meshes/*.key meshes/*.npz

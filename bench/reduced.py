@@ -105,8 +105,8 @@ def main():
             print()
 
         # Snapshots every 1000 steps (100 of them, as the default run keeps): every 10th step
-    # would be 10 001 fields, 8.5 GB.
-    t_long = fin("dynamic", cfg, "--duration", 100, "--time-step", 1e-3, "--save-every", 1000, "-o", d / "long.h5")
+        # would be 10 001 fields, 8.5 GB.
+        t_long = fin("dynamic", cfg, "--duration", 100, "--time-step", 1e-3, "--save-every", 1000, "-o", d / "long.h5")
         long = read(d / "long.h5")
         print(f"3. A-5L, 100 s at dt = 0.001 (100 000 steps), reduced, end to end: {t_long:.2f} s "
               f"(estimate {long['attrs']['error_estimate']:.1e})\n")

@@ -115,7 +115,8 @@ def test_validate_prints_the_resolved_case():
 @pytest.mark.parametrize("config", CONFIGS, ids=[c.stem for c in CONFIGS])
 def test_shipped_config_smoke_runs(tmp_path, config):
     """Every shipped config runs `fin modal` and a short `fin dynamic` on a coarse mesh,
-    into one file; every fin mode is lower in water than in vacuum."""
+    into one file; every fin mode is lower in water than in vacuum; the reduced and the full
+    dynamic solvers agree within 1e-4 of each series' peak."""
     import yaml
 
     n = len(yaml.safe_load(config.read_text())["fin"]["layers"])
@@ -124,8 +125,18 @@ def test_shipped_config_smoke_runs(tmp_path, config):
     r = fin("modal", config, "-o", out, *coarse)
     assert r.returncode == 0, r.stderr
     assert "wet/dry ratio of f1" in r.stdout
-    r = fin("dynamic", config, "-o", out, "--duration", 0.05, *coarse)
+    r = fin("dynamic", config, "-o", out, "--duration", 0.5, *coarse)
     assert r.returncode == 0, r.stderr
+    assert "solver: reduced" in r.stdout
+    full = tmp_path / f"{config.stem}.full.h5"
+    r = fin("dynamic", config, "-o", full, "--duration", 0.5, "--solver", "full", *coarse)
+    assert r.returncode == 0, r.stderr
+    with h5py.File(out) as f, h5py.File(full) as g:
+        assert f["dynamic"].attrs["solver"] == "reduced" and g["dynamic"].attrs["solver"] == "full"
+        assert f["dynamic"].attrs["error_estimate"] < 1e-5
+        for q in ("thrust", "lift", "moment"):
+            a, b = f["dynamic"][q][()], g["dynamic"][q][()]
+            assert np.abs(a - b).max() < 1e-4 * np.abs(b).max(), q
     with h5py.File(out) as f:
         assert f.attrs["complete"]
         v = f["modal/vacuum/frequency"][()]
@@ -135,7 +146,7 @@ def test_shipped_config_smoke_runs(tmp_path, config):
         assert len(fin_w) >= 4
         assert np.all(fin_w < v[:len(fin_w)])
         lift = f["dynamic/lift"][()]
-        assert len(lift) == 6 and np.all(np.isfinite(lift))
+        assert len(lift) == 51 and np.all(np.isfinite(lift))
         assert f["dynamic/lift"].attrs["units"] == "N/m"
 
 
