@@ -1,7 +1,8 @@
 """The `fin` command: parse the command line, call the library, print. Nothing else lives here.
 
 User errors (a bad config, a missing or incomplete result) print one line `error: ...` and
-exit 2; runtime failures (gmsh, a solver) exit 1 with one line; Ctrl-C exits 130 and SIGTERM
+exit 2; runtime failures (gmsh, a solver, a file that cannot be written: a full disk, a
+read-only or forbidden folder) exit 1 with one line; Ctrl-C exits 130 and SIGTERM
 143, leaving any earlier result file untouched.
 """
 
@@ -43,6 +44,7 @@ def _err(msg: str) -> None:
 def guard():
     """Turn the library's exceptions into one line and an exit code."""
     from .config import ConfigError
+    from .files import WriteError
     from .geometry import MeshError
     from .modal import SolverError
     from .results import ResultError
@@ -56,6 +58,9 @@ def guard():
     except ResultError as e:
         _err(str(e))
         raise typer.Exit(2) from None
+    except WriteError as e:
+        _err(str(e))
+        raise typer.Exit(1) from None
     except MeshError as e:
         _err(f"{e} (hint: check the fin and pool sizes, or try another mesh.fin_size)")
         raise typer.Exit(1) from None
@@ -103,6 +108,10 @@ def _overrides(**sections: dict) -> dict:
 
 def _status(msg: str) -> None:
     typer.echo(f"  {msg} ...", err=True)
+
+
+def _warn(msg: str) -> None:
+    typer.echo(f"warning: {msg}", err=True)
 
 
 def _version(value: bool):
@@ -202,7 +211,7 @@ def modal_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                                         modal={"media": media, "modes": modes}))
         out = output or case.output_path
         typer.echo(f"{case.name}: {len(case.fin.layers)} plies, modal analysis ({', '.join(case.media)})", err=True)
-        r = run_modal(case, case.media, case.modes, out, mesh_dir, status=_status)
+        r = run_modal(case, case.media, case.modes, out, mesh_dir, status=_status, warn=_warn)
         sys_ = r["system"]
         typer.echo(f"{case.name}: {sys_.n_u} displacement dofs, {sys_.n_p} pressure dofs")
         typer.echo(format_modal_table(r["results"]))
@@ -238,8 +247,7 @@ def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
         typer.echo(f"{case.name}: {len(case.fin.layers)} plies, {d.duration:g} s at dt = {d.time_step:g} s "
                    f"({d.scheme}, start {d.start}, {d.solver} solver)", err=True)
         with step_progress(d.time_step) as progress:
-            r = run_dynamic(case, out, mesh_dir, progress=progress, status=_status,
-                            warn=lambda m: typer.echo(f"warning: {m}", err=True))
+            r = run_dynamic(case, out, mesh_dir, progress=progress, status=_status, warn=_warn)
         typer.echo(format_solver_line(r["info"]))
         typer.echo(format_dynamic_summary(case.name, r["histories"], r["summary"]))
         warn = large_deflection_warning(r["histories"]["tip_displacement"], case.fin.length)

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import files
 from .results import open_result
 
 
@@ -20,8 +21,14 @@ def _pad3(u: np.ndarray) -> np.ndarray:
 
 def _write_pvd(path: Path, entries: list[tuple[float, str]]) -> None:
     rows = "\n".join(f'    <DataSet timestep="{t:.9g}" part="0" file="{f}"/>' for t, f in entries)
-    path.write_text('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
-                    f"{rows}\n  </Collection>\n</VTKFile>\n")
+    files.write_bytes(path, ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
+                             f"{rows}\n  </Collection>\n</VTKFile>\n").encode())
+
+
+def _write_vtu(mesh, path: Path) -> None:
+    """meshio writes the file under a temporary name (`files.atomic`; its extension says VTU)."""
+    with files.atomic(path) as tmp:
+        mesh.write(tmp)
 
 
 def export(result: str | Path, out_dir: str | Path) -> list[Path]:
@@ -29,7 +36,7 @@ def export(result: str | Path, out_dir: str | Path) -> list[Path]:
     import meshio
 
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    files.check_writable(out, directory=True)
     written = []
     with open_result(result) as f:
         name = str(f.attrs["name"])
@@ -52,12 +59,12 @@ def export(result: str | Path, out_dir: str | Path) -> list[Path]:
             fm = meshio.Mesh(fin_pts, fin_cells, point_data={"displacement [m]": _pad3(u)},
                              cell_data={"ply": [ply]})
             fn = out / f"{stem}_fin.vtu"
-            fm.write(fn)
+            _write_vtu(fm, fn)
             files.append(fn.name)
             if has_p and p is not None:
                 wm = meshio.Mesh(w_pts, w_cells, point_data={"pressure [Pa]": p})
                 wn = out / f"{stem}_water.vtu"
-                wm.write(wn)
+                _write_vtu(wm, wn)
                 files.append(wn.name)
             return files
 

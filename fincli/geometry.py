@@ -14,6 +14,7 @@ while the geometry and the sizes stay the same.
 from __future__ import annotations
 
 import contextlib
+import errno
 import hashlib
 import json
 import os
@@ -23,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import files
 from .config import Case
 
 MESH_FORMAT = 1  # bump when the way meshes are built changes
@@ -99,19 +101,30 @@ def get_mesh(case: Case, mesh_dir: str | Path = "meshes", progress=None) -> tupl
             return read_msh(path), True
         except MeshError:
             pass  # unreadable: rebuild below
-    mesh_dir.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.msh")
-    try:
+    files.check_writable(mesh_dir, directory=True)
+    with files.atomic(path) as tmp:
         _build(case, tmp)
+        _check_complete(tmp)
         mesh = read_msh(tmp)
-        os.replace(tmp, path)
-        ktmp = keyfile.with_name(f".{keyfile.name}.{os.getpid()}.tmp")
-        ktmp.write_text(key + "\n")
-        os.replace(ktmp, keyfile)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    files.write_bytes(keyfile, (key + "\n").encode())
     return mesh, False
+
+
+MSH_END = b"$EndElements\n"   # the last section of the MSH 4.1 files `_build` writes
+
+
+def _check_complete(path: Path) -> None:
+    """gmsh does not report a failed write (a full disk leaves a truncated file): an OSError
+    when the file does not end with its last section."""
+    with open(path, "rb") as fh:
+        fh.seek(0, os.SEEK_END)
+        fh.seek(max(0, fh.tell() - len(MSH_END)))
+        if fh.read() == MSH_END:
+            return
+    free = files.free_bytes(path)
+    if free is not None and free < 1 << 20:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+    raise OSError(errno.EIO, "gmsh wrote the mesh file incompletely", str(path))
 
 
 def build_mesh(case: Case) -> Mesh:

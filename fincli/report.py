@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from . import files
 from .dynamic import LARGE_DEFLECTION
 from .results import ResultError, open_result, solver_description
 
@@ -134,6 +135,17 @@ def _mpl():
     return plt
 
 
+def _save(fig, path: Path) -> Path:
+    """Write a figure under a temporary name (`files.atomic`) and close it."""
+    plt = _mpl()
+    try:
+        with files.atomic(path) as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
+        plt.close(fig)
+    return path
+
+
 def _fin_outline_plot(ax, c: ResultCase, u=None, scale=0.0, color="k"):
     nodes = c.mesh["fin_nodes"] + (scale * u if u is not None else 0.0)
     tri = c.mesh["fin_elements"][:, :3]
@@ -164,8 +176,7 @@ def figure_mesh(mesh, path: Path, title: str = "") -> Path:
     views[1][0].set_title("root (clamped edge)", fontsize=9)
     views[2][0].set_title("free end of ply 1", fontsize=9)
     fig.suptitle(title)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
@@ -198,8 +209,7 @@ def figure_mode_shapes(c: ResultCase, out: Path) -> str | None:
         ax.set_ylabel("y [m]", fontsize=8)
     fig.suptitle(f"{c.name} in water: mode shapes (exaggerated) and pressure (red +, blue -)")
     path = out / f"modes_{c.name}_water.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return path.name
 
 
@@ -223,8 +233,7 @@ def figure_histories(cases: list[ResultCase], fam: str, out: Path) -> str | None
     axes[-1].set_xlabel("time t [s]")
     fig.suptitle(f"Family {fam}, {FAMILIES.get(fam, '')}: fin-frame forces per metre of span")
     path = out / f"forces_{fam}.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return path.name
 
 
@@ -254,8 +263,7 @@ def figure_pressure_snapshots(c: ResultCase, out: Path, times=(2.0, 4.0, 6.0, 8.
     axes[-1, 0].set_xlabel("x [m]")
     fig.suptitle(f"{c.name}: pressure in the moving frame and the deformed fin (paper Fig. 9)")
     path = out / f"pressure_{c.name}.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return path.name
 
 
@@ -288,7 +296,7 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
     cases = [ResultCase(p) for p in paths]
     if not cases:
         raise ResultError("no result files given")
-    out.mkdir(parents=True, exist_ok=True)
+    files.check_writable(out, directory=True)
     paper = paper_tables()
     lines = ["# fincli seed study: our numbers beside the paper's", "",
              "Mahiou, Razafimahery & Rakotomanana, COMPDYN 2011. The paper's ply constants are not all "
@@ -329,7 +337,5 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
                   "centrifugal term theta'^2 oscillates at twice the kinematic frequency).", ""]
         lines += summary_table(cases) + [""]
     readme = out / "README.md"
-    tmp = readme.with_suffix(".md.tmp")
-    tmp.write_text("\n".join(lines))
-    tmp.replace(readme)
+    files.write_bytes(readme, "\n".join(lines).encode())
     return readme

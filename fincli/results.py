@@ -14,9 +14,9 @@
                           full), basis_size, error_estimate (reduced: the change against a larger
                           basis, relative to each series' peak; full: NaN)
 
-A writer works on a temporary file beside the target and renames it over the target only
-when everything is written, with `complete` set last: a crash or Ctrl-C leaves the earlier
-result untouched. Groups of an earlier complete result of the same config that this run
+A writer builds the file in memory and writes it to a temporary file beside the target,
+renamed over the target only when everything is written, with `complete` set last: a crash,
+Ctrl-C or a full disk leaves the earlier result untouched. Groups of an earlier complete result of the same config that this run
 does not write (the modal results when `fin dynamic` runs, and the other way round) are
 carried over when the model they were computed on (fin, materials, section, water, pool,
 mesh) is the same; each group keeps the config of the run that made it in its `config` attribute.
@@ -32,10 +32,9 @@ import h5py
 import numpy as np
 import yaml
 
-from . import __version__
+from . import __version__, files
 
 FORMAT = 1
-TMP_SUFFIX = ".tmp.h5"
 MODEL_KEYS = ("fin", "materials", "section", "water", "pool", "mesh")
 
 
@@ -63,22 +62,40 @@ def _dataset(g, name, data, units, compress=False, **attrs):
     return d
 
 
-def temp_path(path: Path) -> Path:
-    return path.with_name(f".{path.name}.{os.getpid()}{TMP_SUFFIX}")
+def estimate_size(sys_, modes: int = 0, media=(), steps: int = 0, snapshots: int = 0, old=None) -> int:
+    """Roughly the bytes of a result file: the mesh, the mode shapes of each medium, the
+    histories and the field snapshots, and what would be carried over from an earlier file
+    `old` (bounded by its size)."""
+    nn = len(sys_.u_nodes)
+    npn = len(sys_.p_vertices) if sys_.has_water else 0
+    m = sys_.mesh
+    mesh = 16 * (len(m.points) + nn) + 8 * (3 * len(m.triangles) + 7 * len(sys_.tri6)) // 3
+    field = 8 * (2 * nn + npn)
+    shapes = sum(modes * field * (2 if md == "water" and sys_.B is not None else 1) for md in media)
+    carried = Path(old).stat().st_size if old is not None and Path(old).exists() else 0
+    return mesh + shapes + 8 * 12 * (steps + 1) + snapshots * field + carried
 
 
 class ResultWriter:
-    """Context manager: `with ResultWriter(path, case) as w: w.mesh(sys); w.modal(res, sys)`."""
+    """Context manager: `with ResultWriter(path, case) as w: w.mesh(sys); w.modal(res, sys)`.
+
+    The file is built in memory (HDF5's core driver, no backing store) and written to disk in
+    one piece at the end (`files.write_bytes`: a temporary file beside the target, renamed
+    over it when complete). HDF5 itself never touches the disk, so a full disk or a file
+    system gone read-only is one `WriteError` with no HDF5 object left on a dead file.
+    """
+
+    _count = 0
 
     def __init__(self, path: str | Path, case):
         self.path = Path(path)
         self.case = case
-        self.tmp = temp_path(self.path)
         self.f: h5py.File | None = None
 
     def __enter__(self):
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.f = h5py.File(self.tmp, "w")
+        ResultWriter._count += 1
+        self.f = h5py.File(f"fincli-result-{os.getpid()}-{ResultWriter._count}", "w", driver="core",
+                           backing_store=False, block_size=1 << 22)
         a = self.f.attrs
         a["software"] = "fincli"
         a["version"] = __version__
@@ -90,18 +107,23 @@ class ResultWriter:
         return self
 
     def __exit__(self, exc_type, exc, tb):
+        image = None
         try:
             if exc_type is None:
                 self._carry_over()
                 self.f.attrs["complete"] = True
                 self.f.flush()
-            self.f.close()
-            if exc_type is None:
-                os.replace(self.tmp, self.path)
+                image = self.f.id.get_file_image()
         finally:
-            if self.tmp.exists():
-                self.tmp.unlink()
+            self.f.close()
+        if image is not None:
+            files.write_bytes(self.path, image)
         return False
+
+    @property
+    def size(self) -> int:
+        """Bytes written so far (the in-memory file's size)."""
+        return self.f.id.get_filesize()
 
     def _carry_over(self):
         """Copy what this run did not write (/dynamic, /modal, or modal media) from an earlier

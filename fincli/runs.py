@@ -6,7 +6,7 @@ writes its result file atomically (`results.ResultWriter`).
 
 from __future__ import annotations
 
-import os
+import io
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,11 +14,12 @@ from pathlib import Path
 import numpy as np
 
 from . import dynamic as dyn
+from . import files
 from . import modal
 from . import reduced
 from .config import Case, ConfigError
 from .geometry import get_mesh, mesh_key
-from .results import ResultWriter
+from .results import ResultWriter, estimate_size
 from .system import System, assemble
 
 
@@ -54,15 +55,14 @@ def _load_or_store_ordering(sys_: System, path: Path, key: str) -> None:
     except (OSError, KeyError, ValueError):
         pass
     perm = sys_.order("coupled")
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.npz")
+    buf = io.BytesIO()
+    np.savez(buf, tag=np.array(tag), coupled=perm)
     try:
-        np.savez(tmp, tag=np.array(tag), coupled=perm)
-        os.replace(tmp, path)
-    except OSError:
-        pass  # a read-only mesh folder costs only the time to order again
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+        files.write_bytes(path, buf.getvalue())
+    except files.WriteError as e:
+        if e.no_space:
+            raise
+        # A read-only mesh folder (a shared mesh cache) costs only the time to order again.
 
 
 def run_mesh(case: Case, mesh_dir: str | Path = "meshes") -> dict:
@@ -75,16 +75,25 @@ def run_mesh(case: Case, mesh_dir: str | Path = "meshes") -> dict:
     return info
 
 
+def _space(output, needed: int, warn) -> None:
+    """Warn before the solve when the result clearly cannot fit on its file system."""
+    msg = files.space_warning(output, needed)
+    if msg and warn:
+        warn(msg)
+
+
 def run_modal(case: Case, media: tuple[str, ...], modes: int, output: str | Path,
-              mesh_dir: str | Path = "meshes", status=None) -> dict:
+              mesh_dir: str | Path = "meshes", status=None, warn=None) -> dict:
     """Eigen-solve each medium and write /modal/<medium> (and /mesh, /config) to `output`."""
     say = status or (lambda msg: None)
     needs_water = any(m != "vacuum" for m in media)
+    files.check_writable(output)
     say("meshing and assembling")
     prep = prepare(case, mesh_dir, water=needs_water)
     if modes > prep.system.n_u - 2:
         raise ConfigError(case.source, "modal.modes", f"{modes} modes asked for, but this mesh has only "
                                                       f"{prep.system.n_u} fin dofs")
+    _space(output, estimate_size(prep.system, modes, media, old=output), warn)
     results = {}
     for medium in media:
         say(f"solving {medium}")
@@ -108,9 +117,12 @@ def run_dynamic(case: Case, output: str | Path, mesh_dir: str | Path = "meshes",
     a closed pool (no free side) has no reduced model and is solved on the full one."""
     say = status or (lambda msg: None)
     warn = warn or (lambda msg: None)
+    files.check_writable(output)
     say("meshing and assembling")
     prep = prepare(case, mesh_dir, water=True)
     d = case.dynamic
+    steps = int(round((duration or d.duration) / (time_step or d.time_step)))
+    _space(output, estimate_size(prep.system, steps=steps, snapshots=steps // d.save_every + 1, old=output), warn)
     solver = d.solver
     if solver == "reduced" and not modal._pressure_fixed(prep.system):
         warn("the reduced solver needs a free pool side (H regular): solving on the full model")
