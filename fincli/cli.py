@@ -314,6 +314,44 @@ def format_dynamic_summary(name: str, h: dict, summary: dict) -> str:
     return "\n".join(lines)
 
 
+@app.command("static")
+def static_cmd(config: Path = typer.Argument(..., help="YAML case file."),
+               output: Optional[Path] = OUTPUT, mesh_dir: str = MESH_DIR,
+               tip_force: Optional[str] = typer.Option(
+                   None, "--tip-force", help="Tip force 'FX,FY' in N per metre of span (default: static.tip_force)."),
+               pressure: Optional[float] = typer.Option(None, "--pressure", help="Pressure on the top face, in Pa."),
+               gravity: Optional[bool] = typer.Option(None, "--gravity/--no-gravity", help="The fin's own weight."),
+               fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE,
+               timings: bool = typer.Option(False, "--timings", help="Print phase timings.")):
+    """The fin clamped at its root, in air, under a tip force, a pressure or its weight (a bench test)."""
+    with guard():
+        from .runs import run_static
+
+        force = None
+        if tip_force is not None:
+            try:
+                force = [float(v) for v in tip_force.split(",")]
+            except ValueError:
+                force = tip_force          # the config check names the key
+        case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size},
+                                        static={"tip_force": force, "pressure": pressure, "gravity": gravity}))
+        out = output or case.output_path
+        st = case.static
+        typer.echo(f"{case.name}: {len(case.fin.layers)} plies, static: tip force {list(st.tip_force)} N/m, "
+                   f"pressure {st.pressure:g} Pa, gravity {'on' if st.gravity else 'off'}", err=True)
+        r = run_static(case, out, mesh_dir, status=_status, warn=_warn)
+        res = r["result"]
+        ux, uy = res.tip_displacement
+        rx, ry, mz = res.root_reaction
+        typer.echo(f"{case.name}: tip deflection {uy * 1e3:.4f} mm (along x {ux * 1e3:.4g} mm), "
+                   f"tip rotation {res.tip_rotation:.5g} rad")
+        typer.echo(f"  root reaction: R_x {rx:.4g} N/m, R_y {ry:.4g} N/m, moment {mz:.4g} N m/m (about the root's mid-point)")
+        typer.echo(f"  work of the load {res.load_work:.6g} J/m, twice the strain energy {2 * res.strain_energy:.6g} J/m")
+        if timings:
+            typer.echo("timings [s]: " + ", ".join(f"{k} {v:.3f}" for k, v in r["timings"].items()))
+        typer.echo(f"wrote {out}")
+
+
 @app.command()
 def report(results: list[Path] = typer.Argument(..., help="Result files (HDF5)."),
            output: Path = typer.Option(Path("report"), "-o", "--output", help="Report folder.")):

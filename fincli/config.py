@@ -70,6 +70,7 @@ DEFAULTS: dict[str, Any] = {
         "solver": "reduced",
         "tolerance": 1.0e-5,
     },
+    "static": {"tip_force": [0.0, -10.0], "pressure": 0.0, "gravity": False},
     "output": "results/{name}.h5",
 }
 
@@ -145,6 +146,13 @@ class Dynamic:
 
 
 @dataclass(frozen=True)
+class StaticLoads:
+    tip_force: tuple[float, float]   # N per metre of span, (x, y) in the fin frame, over the tip edge
+    pressure: float                  # Pa on the top face
+    gravity: bool                    # the fin's own weight along -y
+
+
+@dataclass(frozen=True)
 class Case:
     name: str
     source: str
@@ -160,6 +168,7 @@ class Case:
     dynamic: Dynamic
     output: str
     resolved: dict = field(repr=False, compare=False)
+    static: StaticLoads = StaticLoads((0.0, -10.0), 0.0, False)
 
     @property
     def output_path(self) -> Path:
@@ -490,6 +499,14 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
         ck.choice(d["solver"], "dynamic.solver", ("reduced", "full")),
         ck.number(d["tolerance"], "dynamic.tolerance", lo=0, hi=1, lo_open=True, hi_open=True),
     )
+    st = cfg["static"]
+    tf = st["tip_force"]
+    if not isinstance(tf, (list, tuple)) or len(tf) != 2:
+        ck.fail("static.tip_force", "expected a force [F_x, F_y] in N per metre of span")
+    if not isinstance(st["gravity"], bool):
+        ck.fail("static.gravity", f"expected true or false, got {_typename(st['gravity'])}")
+    static = StaticLoads((ck.number(tf[0], "static.tip_force[0]"), ck.number(tf[1], "static.tip_force[1]")),
+                         ck.number(st["pressure"], "static.pressure"), st["gravity"])
     output = cfg["output"]
     if not isinstance(output, str) or not output:
         ck.fail("output", "expected a file path such as results/{name}.h5")
@@ -503,5 +520,5 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
         fin=Fin(tuple(plies), (x0, y0), pivot),
         materials=materials, section=section, water_density=rho0, sound_speed=c0,
         pool=Pool(L, H, bounds), mesh=MeshSizes(fin_size, far, grading),
-        modes=modes, media=media, dynamic=dyn, output=output, resolved=cfg,
+        modes=modes, media=media, dynamic=dyn, output=output, resolved=cfg, static=static,
     )

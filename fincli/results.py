@@ -13,6 +13,9 @@
                           snapshots/{time, u, p}; attrs: per-cycle summary, solver (reduced |
                           full), basis_size, error_estimate (reduced: the change against a larger
                           basis, relative to each series' peak; full: NaN)
+    /static/              u (nn, 2) [m], tip_displacement (2,) [m], tip_rotation [rad],
+                          root_reaction (3,) [N/m, N/m, N m/m]; attrs: the loads, load_work,
+                          strain_energy [J/m]
 
 A writer builds the file in memory and writes it to a temporary file beside the target,
 renamed over the target only when everything is written, with `complete` set last: a crash,
@@ -136,7 +139,7 @@ class ResultWriter:
                     return
                 if not same_model(old["config"][()].decode(), self.case.resolved_yaml()):
                     return
-                for g in ("modal", "dynamic"):
+                for g in ("modal", "dynamic", "static"):
                     if g not in old:
                         continue
                     if g not in self.f:
@@ -183,6 +186,21 @@ class ResultWriter:
             g.attrs[f"time_{k}"] = v
         if res.applications is not None:
             g.attrs["operator_applications"] = res.applications
+
+    def static(self, res):
+        g = self.f.create_group("static")
+        g.attrs["config"] = self.case.resolved_yaml()
+        _dataset(g, "u", res.u, "m", description="on /mesh/fin_nodes, clamped root, in air")
+        _dataset(g, "tip_displacement", res.tip_displacement, "m",
+                 description="(x, y) of the tip's mid-thickness point (/mesh attrs tip_node)")
+        _dataset(g, "tip_rotation", res.tip_rotation, "rad",
+                 description="rotation of the tip section, counter-clockwise positive")
+        _dataset(g, "root_reaction", res.root_reaction, "N/m, N/m, N m/m",
+                 description="R_x, R_y and the moment about the root's mid-point, per metre of span")
+        g.attrs["load_work"] = res.load_work
+        g.attrs["strain_energy"] = res.strain_energy
+        for k, v in res.loads.items():
+            g.attrs[k] = v
 
     def dynamic(self, out: dict, summary: dict, attrs: dict):
         g = self.f.create_group("dynamic")
@@ -245,6 +263,14 @@ def describe(path: str | Path) -> str:
             share = g["fin_energy_fraction"][()]
             cells = [f"{x:.4g}" + ("" if s > 0.5 else " (pool)") for x, s in zip(fr, share)]
             lines.append(f"  modal/{medium} [Hz]: " + ", ".join(cells))
+        if "static" in f:
+            g = f["static"]
+            ux, uy = g["tip_displacement"][()]
+            rx, ry, mz = g["root_reaction"][()]
+            lines.append(f"  static (tip force [{', '.join(f'{v:g}' for v in g.attrs['tip_force'])}] N/m, pressure {g.attrs['pressure']:g} Pa, "
+                         f"gravity {'on' if g.attrs['gravity'] else 'off'}): tip ({ux * 1e3:.4g}, {uy * 1e3:.4g}) mm, "
+                         f"rotation {g['tip_rotation'][()]:.4g} rad; root reaction ({rx:.4g}, {ry:.4g}) N/m, "
+                         f"{mz:.4g} N m/m")
         if "dynamic" in f:
             g = f["dynamic"]
             t = g["time"][()]

@@ -17,6 +17,7 @@ from . import dynamic as dyn
 from . import files
 from . import modal
 from . import reduced
+from . import static as stat
 from .config import Case, ConfigError
 from .geometry import get_mesh, mesh_key
 from .results import ResultWriter, estimate_size
@@ -150,3 +151,24 @@ def run_dynamic(case: Case, output: str | Path, mesh_dir: str | Path = "meshes",
         w.dynamic(out, summary, attrs)
     return {"histories": out, "summary": summary, "timings": prep.timings, "info": info,
             "system": prep.system, "output": str(output)}
+
+
+def run_static(case: Case, output: str | Path, mesh_dir: str | Path = "meshes", status=None, warn=None) -> dict:
+    """The fin clamped at its root, in air, under the case's `static` loads; writes /static."""
+    say = status or (lambda msg: None)
+    files.check_writable(output)
+    say("meshing and assembling")
+    prep = prepare(case, mesh_dir, water=False)
+    t0 = time.perf_counter()
+    full_K = assemble(case, prep.system.mesh, water=False, clamp=False).K
+    prep.timings["assembly (all dofs)"] = time.perf_counter() - t0
+    _space(output, estimate_size(prep.system, modes=1, media=("vacuum",), old=output), warn)
+    say("solving")
+    t0 = time.perf_counter()
+    st = case.static
+    res = stat.solve(prep.system, full_K, st.tip_force, st.pressure, st.gravity)
+    prep.timings["solve"] = time.perf_counter() - t0
+    with ResultWriter(output, case) as w:
+        w.mesh(prep.system)
+        w.static(res)
+    return {"result": res, "timings": prep.timings, "system": prep.system, "output": str(output)}

@@ -38,6 +38,8 @@ class System:
     M: sp.csr_matrix
     fs_basis: np.ndarray       # (4, nu) fin loads of the fields ex, ey, rot, rad
     tip: int                   # fin node index of the tip (ply 1, mid-thickness, free end)
+    outline: tuple = field(default=None, repr=False)   # `fin_outline`: edges (k, 3), normals, vertices
+    weight_load: np.ndarray = field(default=None, repr=False)  # int rho N_i e_y on every dof (2 nn,)
     p_vertices: np.ndarray = field(default=None)   # mesh vertex index of each pressure node
     p_free: np.ndarray = field(default=None)
     H: sp.csr_matrix = field(default=None)
@@ -177,17 +179,19 @@ def assemble(case: Case, mesh: Mesh, water: bool = True, stiffness_factor: float
 
     Ds, rhos = ply_matrices(case)
     K = asm.elasticity_stiffness(u_nodes, tri6, stiffness_factor * Ds[ply_of - 1], pattern=pattern)
-    fs_basis = field_loads(asm.p2_moments(u_nodes, tri6, rhos[ply_of - 1]), case.fin.pivot)[:, u_free]
+    fs_full = field_loads(asm.p2_moments(u_nodes, tri6, rhos[ply_of - 1]), case.fin.pivot)
+    fs_basis = fs_full[:, u_free]
     M = asm.vector_mass(u_nodes, tri6, rhos[ply_of - 1], pattern=pattern)
 
     x_tip = case.fin.root[0] + case.fin.length
     y_tip = case.fin.root[1] + case.fin.layers[0].thickness / 2
     tip = int(np.argmin(np.hypot(u_nodes[:, 0] - x_tip, u_nodes[:, 1] - y_tip)))
 
-    sys_ = System(case, mesh, u_nodes, tri6, ply_of, u_free, K, M, fs_basis, tip)
+    sys_ = System(case, mesh, u_nodes, tri6, ply_of, u_free, K, M, fs_basis, tip,
+                  outline=fin_outline(mesh, verts, vedges), weight_load=fs_full[1])
     sys_.patterns["fin"] = pattern
     if water:
-        _assemble_water(sys_, verts, vedges)
+        _assemble_water(sys_)
     return sys_
 
 
@@ -200,7 +204,35 @@ def _edge_lookup(tri: np.ndarray, n: int):
     return keys[order], opp[order]
 
 
-def _assemble_water(s: System, verts: np.ndarray, vedges: np.ndarray) -> None:
+def fin_outline(mesh: Mesh, verts: np.ndarray, vedges: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The fin's outline (the `wetted` edges, root edge included): per edge its fin nodes
+    (a, b, midpoint) (k, 3), its outward unit normal (k, 2) and its mesh vertices (k, 2).
+
+    verts, vedges: the vertex nodes and the midpoint edges of `fem.elements.p2_nodes`."""
+    n = len(mesh.points)
+    wet = mesh.edges["wetted"]
+    keys = np.minimum(wet[:, 0], wet[:, 1]) * n + np.maximum(wet[:, 0], wet[:, 1])
+    fkeys, fopp = _edge_lookup(mesh.triangles[mesh.region > 0], n)
+    pos = np.searchsorted(fkeys, keys)
+    if np.any(pos >= len(fkeys)) or np.any(fkeys[np.minimum(pos, len(fkeys) - 1)] != keys):
+        raise RuntimeError("a wetted edge is not an edge of a fin element")
+    opp = fopp[pos]
+    a, b = mesh.points[wet[:, 0]], mesh.points[wet[:, 1]]
+    t = b - a
+    nrm = np.stack([t[:, 1], -t[:, 0]], 1) / np.linalg.norm(t, axis=1)[:, None]
+    inward = np.einsum("kd,kd->k", nrm, mesh.points[opp] - a) > 0
+    nrm[inward] *= -1.0
+    # Fin-local node ids of the vertices and of the edge midpoints.
+    to_u = -np.ones(n, np.int64)
+    to_u[verts] = np.arange(len(verts))
+    ua, ub = to_u[wet[:, 0]], to_u[wet[:, 1]]
+    lo, hi = np.minimum(ua, ub), np.maximum(ua, ub)
+    ekeys = vedges[:, 0] * len(verts) + vedges[:, 1]
+    mid = len(verts) + np.searchsorted(ekeys, lo * len(verts) + hi)
+    return np.stack([ua, ub, mid], 1), nrm, wet
+
+
+def _assemble_water(s: System) -> None:
     case, mesh = s.case, s.mesh
     rho0, c0 = case.water_density, case.sound_speed
     wtri_g = mesh.triangles[mesh.region == 0]
@@ -231,28 +263,8 @@ def _assemble_water(s: System, verts: np.ndarray, vedges: np.ndarray) -> None:
     if absorbing:
         B = asm.p1_edge_mass(p_points, np.concatenate(absorbing), 1.0 / (rho0 * c0), p_map)
 
-    # Interface: wetted edges as fin nodes (a, b, mid) and pressure nodes (a, b).
-    n = len(mesh.points)
-    wet = mesh.edges["wetted"]
-    keys = np.minimum(wet[:, 0], wet[:, 1]) * n + np.maximum(wet[:, 0], wet[:, 1])
-    fkeys, fopp = _edge_lookup(mesh.triangles[mesh.region > 0], n)
-    pos = np.searchsorted(fkeys, keys)
-    if np.any(pos >= len(fkeys)) or np.any(fkeys[np.minimum(pos, len(fkeys) - 1)] != keys):
-        raise RuntimeError("a wetted edge is not an edge of a fin element")
-    opp = fopp[pos]
-    a, b = mesh.points[wet[:, 0]], mesh.points[wet[:, 1]]
-    t = b - a
-    nrm = np.stack([t[:, 1], -t[:, 0]], 1) / np.linalg.norm(t, axis=1)[:, None]
-    inward = np.einsum("kd,kd->k", nrm, mesh.points[opp] - a) > 0
-    nrm[inward] *= -1.0
-    # Fin-local node ids of the vertices and of the edge midpoints.
-    to_u = -np.ones(n, np.int64)
-    to_u[verts] = np.arange(len(verts))
-    ua, ub = to_u[wet[:, 0]], to_u[wet[:, 1]]
-    lo, hi = np.minimum(ua, ub), np.maximum(ua, ub)
-    ekeys = vedges[:, 0] * len(verts) + vedges[:, 1]
-    mid = len(verts) + np.searchsorted(ekeys, lo * len(verts) + hi)
-    edges_u = np.stack([ua, ub, mid], 1)
+    # Interface: the wetted outline's edges as fin nodes (a, b, mid) and pressure nodes (a, b).
+    edges_u, nrm, wet = s.outline
     edges_p = to_p[wet]
     u_map = asm.reduced_numbering(2 * len(s.u_nodes), s.u_free)
     C = asm.interface_coupling(s.u_nodes, p_points, edges_u, edges_p, nrm, u_map, p_map)
