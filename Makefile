@@ -34,10 +34,11 @@ results/%.h5: configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
 report/README.md: $(CASES:%=results/%.h5) | $(STAMP)
 	$(BIN)/fin report $^ -o report
 
-## Phase timings of the solvers, and the reduced dynamic solver against the full one.
+## Phase timings of the solvers, the reduced dynamic solver against the full one, a fit.
 bench: $(STAMP)
 	$(BIN)/python bench/bench.py
 	$(BIN)/python bench/reduced.py
+	$(BIN)/python bench/fit.py
 
 clean:
 	rm -rf results report meshes/*.msh meshes/*.key meshes/*.npz

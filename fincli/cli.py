@@ -352,6 +352,26 @@ def static_cmd(config: Path = typer.Argument(..., help="YAML case file."),
         typer.echo(f"wrote {out}")
 
 
+@app.command("fit")
+def fit_cmd(config: Path = typer.Argument(..., help="YAML case file (of measurements without case:)."),
+            measurements: Path = typer.Argument(..., help="YAML file: parameters (with bounds) and measurements."),
+            output: Optional[Path] = typer.Option(
+                None, "-o", "--output", help="Folder for the fitted cases (default: the measurement file's)."),
+            mesh_dir: str = MESH_DIR, fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE):
+    """Fit ply (and water) constants to measured frequencies and tip deflections."""
+    with guard():
+        from .fit import format_result
+        from .runs import run_fit
+
+        r = run_fit(config, measurements, output, mesh_dir, status=_status, warn=_warn,
+                    overrides=_overrides(mesh={"fin_size": fin_size, "far_size": far_size}))
+        typer.echo(format_result(r["result"]))
+        if not r["result"].success:
+            _warn(f"the least-squares solver stopped: {r['result'].message}")
+        for p in r["written"]:
+            typer.echo(f"wrote {p}")
+
+
 @app.command()
 def report(results: list[Path] = typer.Argument(..., help="Result files (HDF5)."),
            output: Path = typer.Option(Path("report"), "-o", "--output", help="Report folder.")):

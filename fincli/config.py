@@ -178,6 +178,62 @@ class Case:
         return yaml.safe_dump(self.resolved, sort_keys=False)
 
 
+# ----------------------------------------------------------------------------- key paths
+
+_PATH_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_-]*)((?:\[\d+\])*)")
+
+
+def path_keys(path: str) -> list:
+    """'fin.layers[1].length' -> ['fin', 'layers', 1, 'length'] (the paths errors print)."""
+    if not isinstance(path, str) or not path:
+        raise ValueError("expected a key path such as fin.layers[1].length")
+    keys = []
+    for part in path.split("."):
+        m = _PATH_PART.fullmatch(part)
+        if not m:
+            raise ValueError(f"'{path}' is not a key path such as fin.layers[1].length")
+        keys.append(m.group(1))
+        keys += [int(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
+    return keys
+
+
+def get_path(data, path: str):
+    """The value at a key path of a nested config; KeyError naming the path when it is not there."""
+    node = data
+    for k in path_keys(path):
+        try:
+            node = node[k]
+        except (KeyError, IndexError, TypeError):
+            raise KeyError(path) from None
+    return node
+
+
+def set_path(data, path: str, value) -> None:
+    """Set the value at a key path of a nested config (every part but the last must exist)."""
+    keys = path_keys(path)
+    node = data
+    for k in keys[:-1]:
+        try:
+            node = node[k]
+        except (KeyError, IndexError, TypeError):
+            raise KeyError(path) from None
+    if isinstance(node, list) and not (isinstance(keys[-1], int) and keys[-1] < len(node)):
+        raise KeyError(path)
+    if not isinstance(node, (dict, list)):
+        raise KeyError(path)
+    node[keys[-1]] = value
+
+
+def with_values(case: "Case", values: dict) -> "Case":
+    """The case with the values at some key paths set (a key that only has its default, such
+    as a ply's thickness, may be set too), validated anew: a ConfigError names a value or a
+    key that is not right, a KeyError a path whose parents the case does not have."""
+    data = copy.deepcopy(case.resolved)
+    for path, v in values.items():
+        set_path(data, path, v)
+    return build_case(data, case.source, default_name=case.name)
+
+
 # ----------------------------------------------------------------------------- loading
 
 class _Loader(yaml.SafeLoader):
