@@ -19,6 +19,7 @@ import hashlib
 import json
 import os
 import signal
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -90,24 +91,42 @@ def mesh_key(case: Case) -> str:
 def get_mesh(case: Case, mesh_dir: str | Path = "meshes", progress=None) -> tuple[Mesh, bool]:
     """The case's mesh, read from `mesh_dir` when its key matches, else built and stored.
 
-    Returns (mesh, reused).
+    Returns (mesh, reused). Processes that want the same mesh name at once (the workers of a
+    study) take turns (`_lock`): each finds either no mesh or a complete one with its key.
     """
     mesh_dir = Path(mesh_dir)
     path = mesh_dir / f"{case.name}.msh"
     keyfile = mesh_dir / f"{case.name}.key"
     key = mesh_key(case)
-    if path.exists() and keyfile.exists() and keyfile.read_text().strip() == key:
-        try:
-            return read_msh(path), True
-        except MeshError:
-            pass  # unreadable: rebuild below
-    files.check_writable(mesh_dir, directory=True)
-    with files.atomic(path) as tmp:
-        _build(case, tmp)
-        _check_complete(tmp)
-        mesh = read_msh(tmp)
-    files.write_bytes(keyfile, (key + "\n").encode())
+    with _lock(mesh_dir, case.name):
+        if path.exists() and keyfile.exists() and keyfile.read_text().strip() == key:
+            try:
+                return read_msh(path), True
+            except MeshError:
+                pass  # unreadable: rebuild below
+        files.check_writable(mesh_dir, directory=True)
+        with files.atomic(path) as tmp:
+            _build(case, tmp)
+            _check_complete(tmp)
+            mesh = read_msh(tmp)
+        files.write_bytes(keyfile, (key + "\n").encode())
     return mesh, False
+
+
+@contextlib.contextmanager
+def _lock(mesh_dir: Path, name: str):
+    """An exclusive lock on a mesh name across processes (flock on `.<name>.lock`); none where
+    the folder cannot hold the lock file (a read-only cache: nobody builds there)."""
+    try:
+        import fcntl
+        mesh_dir.mkdir(parents=True, exist_ok=True)
+        fh = open(mesh_dir / f".{name}.lock", "a")
+    except (ImportError, OSError):
+        yield
+        return
+    with fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        yield
 
 
 MSH_END = b"$EndElements\n"   # the last section of the MSH 4.1 files `_build` writes
@@ -146,7 +165,10 @@ def _gmsh_session():
     """
     import gmsh
 
-    saved = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    # Off the main thread (a Dask worker's task) Python cannot set signal handlers, and gmsh,
+    # initialised not interruptible, installs none there that need undoing.
+    main = threading.current_thread() is threading.main_thread()
+    saved = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)} if main else {}
     gmsh.initialize(readConfigFiles=False, interruptible=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)

@@ -84,13 +84,14 @@ def _space(output, needed: int, warn) -> None:
 
 
 def run_modal(case: Case, media: tuple[str, ...], modes: int, output: str | Path,
-              mesh_dir: str | Path = "meshes", status=None, warn=None) -> dict:
-    """Eigen-solve each medium and write /modal/<medium> (and /mesh, /config) to `output`."""
+              mesh_dir: str | Path = "meshes", status=None, warn=None, prepared: Prepared | None = None) -> dict:
+    """Eigen-solve each medium and write /modal/<medium> (and /mesh, /config) to `output`.
+    `prepared`: the case's system already made (a study runs modal and dynamic on one)."""
     say = status or (lambda msg: None)
     needs_water = any(m != "vacuum" for m in media)
     files.check_writable(output)
     say("meshing and assembling")
-    prep = prepare(case, mesh_dir, water=needs_water)
+    prep = prepared or prepare(case, mesh_dir, water=needs_water)
     if modes > prep.system.n_u - 2:
         raise ConfigError(case.source, "modal.modes", f"{modes} modes asked for, but this mesh has only "
                                                       f"{prep.system.n_u} fin dofs")
@@ -111,7 +112,7 @@ def run_modal(case: Case, media: tuple[str, ...], modes: int, output: str | Path
 
 def run_dynamic(case: Case, output: str | Path, mesh_dir: str | Path = "meshes",
                 duration: float | None = None, time_step: float | None = None,
-                progress=None, status=None, warn=None) -> dict:
+                progress=None, status=None, warn=None, prepared: Prepared | None = None) -> dict:
     """Integrate the heave + pitch response and write /dynamic (and /mesh, /config).
 
     `dynamic.solver` chooses the reduced model (`reduced.run`) or the full one (`dynamic.run`);
@@ -120,7 +121,7 @@ def run_dynamic(case: Case, output: str | Path, mesh_dir: str | Path = "meshes",
     warn = warn or (lambda msg: None)
     files.check_writable(output)
     say("meshing and assembling")
-    prep = prepare(case, mesh_dir, water=True)
+    prep = prepared or prepare(case, mesh_dir, water=True)
     d = case.dynamic
     steps = int(round((duration or d.duration) / (time_step or d.time_step)))
     _space(output, estimate_size(prep.system, steps=steps, snapshots=steps // d.save_every + 1, old=output), warn)
