@@ -34,11 +34,12 @@ results/%.h5: configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
 report/README.md: $(CASES:%=results/%.h5) | $(STAMP)
 	$(BIN)/fin report $^ -o report
 
-## Phase timings of the solvers, the reduced dynamic solver against the full one, a fit.
+## Phase timings of the solvers, the reduced dynamic solver against the full one, a fit, a sweep.
 bench: $(STAMP)
 	$(BIN)/python bench/bench.py
 	$(BIN)/python bench/reduced.py
 	$(BIN)/python bench/fit.py
+	$(BIN)/python bench/study.py
 
 clean:
 	rm -rf results report meshes/*.msh meshes/*.key meshes/*.npz

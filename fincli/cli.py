@@ -61,6 +61,10 @@ def guard():
     except WriteError as e:
         _err(str(e))
         raise typer.Exit(1) from None
+    except _study_errors() as e:
+        code = {"StudyError": 2, "Interrupted": 130}.get(type(e).__name__, 1)
+        _err(str(e))
+        raise typer.Exit(code) from None
     except MeshError as e:
         _err(f"{e} (hint: check the fin and pool sizes, or try another mesh.fin_size)")
         raise typer.Exit(1) from None
@@ -88,6 +92,21 @@ def guard():
         _err(f"internal error ({type(e).__name__}: {e}); earlier results were left as they were. "
              "Please report it; FIN_DEBUG=1 shows the traceback")
         raise typer.Exit(1) from None
+
+
+def _study_errors() -> tuple:
+    """The study package's errors, when it has been imported (it imports dask)."""
+    mod_run, mod_engine = sys.modules.get("fincli.study.run"), sys.modules.get("fincli.study.engine")
+    errs = []
+    if mod_run:
+        errs += [mod_run.StudyError, mod_run.Interrupted]
+    if mod_engine:
+        errs.append(mod_engine.EngineError)
+    return tuple(errs) or (_NoError,)
+
+
+class _NoError(Exception):
+    pass
 
 
 def _load(config: Path, overrides: dict | None = None):
@@ -372,14 +391,89 @@ def fit_cmd(config: Path = typer.Argument(..., help="YAML case file (of measurem
             typer.echo(f"wrote {p}")
 
 
-@app.command()
-def report(results: list[Path] = typer.Argument(..., help="Result files (HDF5)."),
-           output: Path = typer.Option(Path("report"), "-o", "--output", help="Report folder.")):
-    """Tables and figures of the study beside the paper's: writes OUTPUT/README.md and PNGs."""
-    with guard():
-        from .report import write_report
+WORKERS = typer.Option(None, "--workers", help="Local worker processes (default: the cores).")
+SCHEDULER = typer.Option(None, "--scheduler", help="An existing Dask scheduler, tcp://HOST:PORT, instead of local workers.")
+KEEP = typer.Option(False, "--keep-results", help="Keep each design's HDF5 result (DIR/results) and mesh.")
+RESUME = typer.Option(False, "--resume", help="Go on with an interrupted study in DIR (only what is not done).")
 
-        path = write_report(results, output)
+
+@contextlib.contextmanager
+def study_progress(what: str):
+    """A progress bar of a study: designs done of all, failed, running, time left."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    with Progress(TextColumn(f"  {what}"), BarColumn(), MofNCompleteColumn(),
+                  TextColumn("failed {task.fields[failed]}, running {task.fields[running]}"),
+                  TimeRemainingColumn(), transient=True, disable=not sys.stderr.isatty()) as bar:
+        state = {}
+
+        def progress(done, failed, running, total, elapsed):
+            if not state:
+                state["task"] = bar.add_task(what, total=total, failed=0, running=0)
+            bar.update(state["task"], completed=done, failed=failed, running=running)
+
+        yield progress
+
+
+def _study_summary(rows: list, written: list) -> None:
+    ok = sum(r["status"] == "ok" for r in rows)
+    typer.echo(f"{len(rows)} designs: {ok} ok, {len(rows) - ok} failed")
+    for r in rows:
+        if r["status"] != "ok":
+            typer.echo(f"  {r['id']} failed: {r['error']}")
+    for p in written:
+        typer.echo(f"wrote {p}")
+
+
+@app.command()
+def sweep(study: Path = typer.Argument(..., help="YAML study file (base, vary, sampling, analyses)."),
+          output: Path = typer.Option(..., "-o", "--output", help="Study folder for the designs table and plots."),
+          workers: Optional[int] = WORKERS, scheduler: Optional[str] = SCHEDULER,
+          keep_results: bool = KEEP, resume: bool = RESUME):
+    """Evaluate every design of a grid or a sample of layups, on a Dask cluster."""
+    with guard():
+        from .study.run import run_sweep
+        from .study.spec import load_study
+
+        st = load_study(study)
+        with study_progress("designs") as progress:
+            r = run_sweep(st, output, workers, scheduler, keep_results, resume, progress, _status)
+        _study_summary(r["rows"], r["written"])
+
+
+@app.command()
+def optimize(study: Path = typer.Argument(..., help="YAML study file with an optimize: section."),
+             output: Path = typer.Option(..., "-o", "--output", help="Study folder for the trials, Pareto set and best cases."),
+             workers: Optional[int] = WORKERS, scheduler: Optional[str] = SCHEDULER,
+             keep_results: bool = KEEP, resume: bool = RESUME):
+    """Search layups for the best objectives under constraints (optuna), trials on a Dask cluster."""
+    with guard():
+        from .study.run import run_optimize
+        from .study.spec import load_study
+
+        st = load_study(study)
+        if st.optimize is None:
+            from .config import ConfigError
+
+            raise ConfigError(st.source, "optimize", "required by fin optimize (fin sweep takes vary:)")
+        with study_progress("trials") as progress:
+            r = run_optimize(st, output, workers, scheduler, keep_results, resume, progress, _status)
+        _study_summary(r["rows"], r["written"])
+        typer.echo(f"Pareto set: {len(r['pareto'])} designs ({', '.join(p['id'] for p in r['pareto'])})")
+
+
+@app.command()
+def report(results: list[Path] = typer.Argument(..., help="Result files (HDF5), or a study folder."),
+           output: Path = typer.Option(Path("report"), "-o", "--output", help="Report folder.")):
+    """Tables and figures of the study beside the paper's: writes OUTPUT/README.md and PNGs.
+    Given a folder of fin sweep or fin optimize, the report of that study."""
+    with guard():
+        from .report import is_study, write_report, write_study_report
+
+        if len(results) == 1 and is_study(results[0]):
+            path = write_study_report(results[0], output)
+        else:
+            path = write_report(results, output)
         typer.echo(f"wrote {path}")
 
 
