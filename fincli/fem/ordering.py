@@ -57,10 +57,20 @@ def symmetric_permute(A: sp.spmatrix, perm: np.ndarray) -> sp.csc_matrix:
 
 
 class LU:
-    """SuperLU factors of A, with the ordering applied on the way in and out of `solve`."""
+    """SuperLU factors of A, with the ordering applied on the way in and out of `solve`.
 
-    def __init__(self, A: sp.spmatrix, perm: np.ndarray | None = None):
+    scaled: factorise S A S, S = diag(|A_ii|)^-1/2, instead of A. Where the unknowns differ in
+    kind (a plate's in-plane displacements and its rotations: diagonal entries 1e7 apart), the
+    threshold pivoting of SuperLU otherwise leaves the diagonal and undoes the ordering (the 3D
+    A-5L plate at 10 mm: fill 19 M and 1.7 s unscaled, 5.5 M and 0.32 s scaled)."""
+
+    def __init__(self, A: sp.spmatrix, perm: np.ndarray | None = None, scaled: bool = False):
         self.perm = perm
+        self.scale = None
+        if scaled:
+            self.scale = 1.0 / np.sqrt(np.abs(A.diagonal()))
+            S = sp.diags(self.scale)
+            A = (S @ A @ S).tocsr()
         opts = {"SymmetricMode": True}
         if perm is None:
             self.lu = sla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=PIVOT_THRESHOLD,
@@ -75,6 +85,12 @@ class LU:
         return int(self.lu.L.nnz + self.lu.U.nnz)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
+        if self.scale is not None:
+            sc = self.scale if b.ndim == 1 else self.scale[:, None]
+            return sc * self._solve(sc * b)
+        return self._solve(b)
+
+    def _solve(self, b: np.ndarray) -> np.ndarray:
         if self.perm is None:
             return self.lu.solve(b)
         y = self.lu.solve(b[self.perm])
