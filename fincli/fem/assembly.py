@@ -55,13 +55,13 @@ class Pattern:
         """vals (ne, a, a) -> (n, n)."""
         return sp.csr_matrix((self._sum(vals), self.indices, self.indptr), shape=(self.n, self.n))
 
-    def vector(self, component) -> sp.csr_matrix:
-        """(2n, 2n), dof 2 k + c, from 2 x 2 blocks: component(c, d) gives the element values
-        (ne, a, a) coupling component c of node i with component d of node j (made one at a
-        time, so that only one component's element values exist at once)."""
-        data = np.empty((self.nnz, 2, 2))
-        for c in range(2):
-            for d in range(2):
+    def vector(self, component, b: int = 2) -> sp.csr_matrix:
+        """(b n, b n), dof b k + c, from b x b node blocks: component(c, d) gives the element
+        values (ne, a, a) coupling component c of node i with component d of node j (made one
+        at a time, so that only one component's element values exist at once)."""
+        data = np.empty((self.nnz, b, b))
+        for c in range(b):
+            for d in range(b):
                 data[:, c, d] = self._sum(component(c, d))
         return self._from_blocks(data)
 
@@ -75,8 +75,9 @@ class Pattern:
         return A
 
     def _from_blocks(self, data: np.ndarray) -> sp.csr_matrix:
-        """(nnz, 2, 2) node blocks on the pattern -> CSR over the interleaved dofs."""
-        return sp.bsr_matrix((data, self.indices, self.indptr), shape=(2 * self.n, 2 * self.n)).tocsr()
+        """(nnz, b, b) node blocks on the pattern -> CSR over the interleaved dofs."""
+        b = data.shape[1]
+        return sp.bsr_matrix((data, self.indices, self.indptr), shape=(b * self.n, b * self.n)).tocsr()
 
 
 def reduced_numbering(n: int, free: np.ndarray | None) -> np.ndarray | None:
