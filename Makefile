@@ -40,6 +40,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/reduced.py
 	$(BIN)/python bench/fit.py
 	$(BIN)/python bench/study.py
+	$(BIN)/python bench/plate.py
 
 clean:
 	rm -rf results report meshes/*.msh meshes/*.key meshes/*.npz

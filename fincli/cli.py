@@ -337,7 +337,9 @@ def format_dynamic_summary(name: str, h: dict, summary: dict) -> str:
 def static_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                output: Optional[Path] = OUTPUT, mesh_dir: str = MESH_DIR,
                tip_force: Optional[str] = typer.Option(
-                   None, "--tip-force", help="Tip force 'FX,FY' in N per metre of span (default: static.tip_force)."),
+                   None, "--tip-force", help="Tip force 'FX,FY': N per metre of span in 2D, N in 3D (default: static.tip_force)."),
+               tip_moment: Optional[float] = typer.Option(
+                   None, "--tip-moment", help="Tip moment about the span axis: N m per metre in 2D, N m in 3D."),
                pressure: Optional[float] = typer.Option(None, "--pressure", help="Pressure on the top face, in Pa."),
                gravity: Optional[bool] = typer.Option(None, "--gravity/--no-gravity", help="The fin's own weight."),
                fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE,
@@ -353,19 +355,34 @@ def static_cmd(config: Path = typer.Argument(..., help="YAML case file."),
             except ValueError:
                 force = tip_force          # the config check names the key
         case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size},
-                                        static={"tip_force": force, "pressure": pressure, "gravity": gravity}))
+                                        static={"tip_force": force, "tip_moment": tip_moment,
+                                                "pressure": pressure, "gravity": gravity}))
         out = output or case.output_path
         st = case.static
-        typer.echo(f"{case.name}: {len(case.fin.layers)} plies, static: tip force {list(st.tip_force)} N/m, "
-                   f"pressure {st.pressure:g} Pa, gravity {'on' if st.gravity else 'off'}", err=True)
+        per = "N" if case.model == "3d" else "N/m"
+        typer.echo(f"{case.name}: {len(case.fin.layers)} plies, static: tip force {list(st.tip_force)} {per}, "
+                   f"tip moment {st.tip_moment:g} {per.replace('N', 'N m')}, pressure {st.pressure:g} Pa, "
+                   f"gravity {'on' if st.gravity else 'off'}", err=True)
         r = run_static(case, out, mesh_dir, status=_status, warn=_warn)
         res = r["result"]
-        ux, uy = res.tip_displacement
-        rx, ry, mz = res.root_reaction
-        typer.echo(f"{case.name}: tip deflection {uy * 1e3:.4f} mm (along x {ux * 1e3:.4g} mm), "
-                   f"tip rotation {res.tip_rotation:.5g} rad")
-        typer.echo(f"  root reaction: R_x {rx:.4g} N/m, R_y {ry:.4g} N/m, moment {mz:.4g} N m/m (about the root's mid-point)")
-        typer.echo(f"  work of the load {res.load_work:.6g} J/m, twice the strain energy {2 * res.strain_energy:.6g} J/m")
+        if case.model == "3d":
+            ux, uy, uz = res.tip_displacement
+            tx, tz = res.tip_rotation
+            typer.echo(f"{case.name}: tip deflection {uy * 1e3:.4f} mm (along x {ux * 1e3:.4g} mm, along z "
+                       f"{uz * 1e3:.4g} mm), tip rotation {tz:.5g} rad (bending), {tx:.4g} rad (twist)")
+            typer.echo("  root reaction: R_x, R_y, R_z " + ", ".join(f"{v:.4g}" for v in res.root_reaction[:3])
+                       + " N; M_x, M_y, M_z " + ", ".join(f"{v:.4g}" for v in res.root_reaction[3:])
+                       + " N m (about the root's middle)")
+            unit = "J"
+        else:
+            ux, uy = res.tip_displacement
+            rx, ry, mz = res.root_reaction
+            typer.echo(f"{case.name}: tip deflection {uy * 1e3:.4f} mm (along x {ux * 1e3:.4g} mm), "
+                       f"tip rotation {res.tip_rotation:.5g} rad")
+            typer.echo(f"  root reaction: R_x {rx:.4g} N/m, R_y {ry:.4g} N/m, moment {mz:.4g} N m/m "
+                       "(about the root's mid-point)")
+            unit = "J/m"
+        typer.echo(f"  work of the load {res.load_work:.6g} {unit}, twice the strain energy {2 * res.strain_energy:.6g} {unit}")
         if timings:
             typer.echo("timings [s]: " + ", ".join(f"{k} {v:.3f}" for k, v in r["timings"].items()))
         typer.echo(f"wrote {out}")

@@ -31,11 +31,13 @@ class ConfigError(ValueError):
 DEFAULTS: dict[str, Any] = {
     "name": None,
     "extends": None,
+    "model": "2d",
     "fin": {
         "thickness": 5.8e-3,
         "material": "ply",
         "root": "center",
         "pivot": "root-mid",
+        "planform": None,
         "layers": None,
     },
     "materials": {
@@ -70,11 +72,12 @@ DEFAULTS: dict[str, Any] = {
         "solver": "reduced",
         "tolerance": 1.0e-5,
     },
-    "static": {"tip_force": [0.0, -10.0], "pressure": 0.0, "gravity": False},
+    "static": {"tip_force": [0.0, -10.0], "tip_moment": 0.0, "pressure": 0.0, "gravity": False},
     "output": "results/{name}.h5",
 }
 
-LAYER_KEYS = ("length", "angle", "thickness", "material")
+LAYER_KEYS = ("length", "angle", "thickness", "material", "outline")
+PLANFORM_KEYS = ("outline", "sides")
 ORTHO_KEYS = ("E1", "E2", "E3", "G12", "G13", "G23", "nu12", "nu13", "nu23", "density")
 MICRO_KEYS = ("rule", "fiber_fraction", "fiber", "matrix")
 PHASE_KEYS = ("E", "nu", "density")
@@ -91,6 +94,19 @@ class Ply:
     angle: float       # deg, from the fin axis in the mean plane
     thickness: float   # m
     material: str
+    outline: tuple | None = None   # 3D: the ply's own shape, a polygon of (x, z) [m]
+
+
+@dataclass(frozen=True)
+class Planform:
+    """The 3D fin's outline in the x-z plane, root edge on x = 0 (clamped there)."""
+
+    outline: tuple                 # ((x, z), ...) [m], a polygon
+    sides: str = "free"            # free | cylindrical (side edges held as in cylindrical bending)
+
+    @property
+    def length(self) -> float:
+        return max(x for x, _ in self.outline)
 
 
 @dataclass(frozen=True)
@@ -98,6 +114,7 @@ class Fin:
     layers: tuple[Ply, ...]
     root: tuple[float, float]    # bottom-left corner of ply 1 [m]
     pivot: tuple[float, float]   # ankle O [m]
+    planform: Planform | None = None   # 3D
 
     @property
     def height(self) -> float:
@@ -147,9 +164,10 @@ class Dynamic:
 
 @dataclass(frozen=True)
 class StaticLoads:
-    tip_force: tuple[float, float]   # N per metre of span, (x, y) in the fin frame, over the tip edge
+    tip_force: tuple[float, float]   # (x, y) in the fin frame over the tip edge: N per m of span (2D), N (3D)
     pressure: float                  # Pa on the top face
     gravity: bool                    # the fin's own weight along -y
+    tip_moment: float = 0.0          # about the span axis, counter-clockwise: N m per m (2D), N m (3D)
 
 
 @dataclass(frozen=True)
@@ -168,7 +186,8 @@ class Case:
     dynamic: Dynamic
     output: str
     resolved: dict = field(repr=False, compare=False)
-    static: StaticLoads = StaticLoads((0.0, -10.0), 0.0, False)
+    static: StaticLoads = StaticLoads((0.0, -10.0), 0.0, False, 0.0)
+    model: str = "2d"
 
     @property
     def output_path(self) -> Path:
@@ -434,6 +453,35 @@ def _material(ck: _Checker, value, key: str) -> Orthotropic:
     return m
 
 
+def _polygon(ck: _Checker, value, key: str) -> tuple:
+    """A polygon of at least three (x, z) points [m], without repeated points."""
+    if not isinstance(value, list) or len(value) < 3:
+        ck.fail(key, "expected a polygon: a list of at least three points [x, z] in metres")
+    pts = []
+    for i, pt in enumerate(value):
+        if not isinstance(pt, (list, tuple)) or len(pt) != 2:
+            ck.fail(f"{key}[{i}]", "expected a point [x, z] in metres")
+        pts.append((ck.number(pt[0], f"{key}[{i}][0]"), ck.number(pt[1], f"{key}[{i}][1]")))
+    if len(set(pts)) != len(pts):
+        ck.fail(key, "a point is repeated (the polygon closes itself: do not repeat the first point)")
+    area = 0.5 * sum(x0 * z1 - x1 * z0 for (x0, z0), (x1, z1) in zip(pts, pts[1:] + pts[:1]))
+    if abs(area) < 1e-12:
+        ck.fail(key, "the polygon has no area")
+    return tuple(pts)
+
+
+def _planform(ck: _Checker, value, key: str = "fin.planform") -> Planform:
+    ck.keys(value, PLANFORM_KEYS, key)
+    if "outline" not in value:
+        ck.fail(_join(key, "outline"), "required: the blade's outline, a polygon [[x, z], ...] in metres")
+    pts = _polygon(ck, value["outline"], _join(key, "outline"))
+    xs = [x for x, _ in pts]
+    if min(xs) != 0.0 or sum(1 for x in xs if x == 0.0) < 2:
+        ck.fail(_join(key, "outline"), "the root edge lies on x = 0: at least two points with x = 0 and none below")
+    sides = ck.choice(value.get("sides", "free"), _join(key, "sides"), ("free", "cylindrical"))
+    return Planform(pts, sides)
+
+
 def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     """Fill defaults, check every key and value, return a typed `Case`."""
     ck = _Checker(source)
@@ -458,9 +506,17 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     for mname, mval in cfg["materials"].items():
         materials[str(mname)] = _material(ck, mval, _join("materials", mname))
 
+    model = ck.choice(cfg["model"], "model", ("2d", "3d"))
     # Fin and plies.
     f = cfg["fin"]
     e = ck.number(f["thickness"], "fin.thickness", positive=True)
+    planform = None
+    if f["planform"] is not None:
+        if model != "3d":
+            ck.fail("fin.planform", "only for model: 3d (the 2D fin is a strip of infinite span)")
+        planform = _planform(ck, f["planform"])
+    elif model == "3d":
+        ck.fail("fin.planform", "required for model: 3d: the blade's outline, {outline: [[x, z], ...]}")
     fin_mat = f["material"]
     if not isinstance(fin_mat, str) or fin_mat not in materials:
         ck.fail("fin.material", f"unknown material {fin_mat!r} (defined: {', '.join(materials)})")
@@ -476,19 +532,34 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     for i, lay in enumerate(layers):
         k = f"fin.layers[{i}]"
         ck.keys(lay, LAYER_KEYS, k)
-        if "length" not in lay:
-            ck.fail(_join(k, "length"), "required")
-        length = ck.number(lay["length"], _join(k, "length"), positive=True)
+        outline = None
+        if "outline" in lay:
+            if model != "3d":
+                ck.fail(_join(k, "outline"), "only for model: 3d (a 2D ply is given by its length)")
+            if "length" in lay:
+                ck.fail(_join(k, "outline"), "give either length (a straight ply drop) or outline, not both")
+            outline = _polygon(ck, lay["outline"], _join(k, "outline"))
+            length = max(x for x, _ in outline)
+        elif "length" not in lay:
+            ck.fail(_join(k, "length"), "required" + (" (or outline)" if model == "3d" else ""))
+        else:
+            length = ck.number(lay["length"], _join(k, "length"), positive=True)
+        if planform is not None and length > planform.length * (1 + 1e-9):
+            ck.fail(_join(k, "length" if outline is None else "outline"),
+                    f"{length} m reaches beyond the planform ({planform.length} m long)")
         angle = ck.number(lay.get("angle", 0.0), _join(k, "angle"), lo=-360, hi=360)
         t = ck.number(lay.get("thickness", e / n), _join(k, "thickness"), positive=True)
         mat = lay.get("material", fin_mat)
         if not isinstance(mat, str) or mat not in materials:
             ck.fail(_join(k, "material"), f"unknown material {mat!r} (defined: {', '.join(materials)})")
-        if plies and length > plies[-1].length:
+        if plies and outline is None and plies[-1].outline is None and length > plies[-1].length:
             ck.fail(_join(k, "length"), f"{length} m is longer than the ply below it "
                                         f"({plies[-1].length} m): each ply must lie on the one below")
-        plies.append(Ply(length, angle, t, mat))
+        plies.append(Ply(length, angle, t, mat, outline))
     height = sum(p.thickness for p in plies)
+    if planform is not None and plies[0].outline is None and plies[0].length < planform.length * (1 - 1e-9):
+        ck.fail("fin.layers[0].length", f"{plies[0].length} m: the first ply covers the whole planform "
+                                        f"({planform.length} m long)")
 
     section = ck.choice(cfg["section"], "section", ("plane-strain", "plane-stress"))
     rho0 = ck.number(cfg["water"]["density"], "water.density", positive=True)
@@ -503,7 +574,7 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     if root is None:
         root = ((L - plies[0].length) / 2, H / 2 - height / 2)
     x0, y0 = root
-    if not (0 < x0 and x0 + plies[0].length < L and 0 < y0 and y0 + height < H):
+    if model == "2d" and not (0 < x0 and x0 + plies[0].length < L and 0 < y0 and y0 + height < H):
         ck.fail("fin.root", f"the fin [{x0:g}, {x0 + plies[0].length:g}] x [{y0:g}, {y0 + height:g}] m "
                             f"must lie inside the pool [0, {L:g}] x [0, {H:g}] m without touching a side")
     pivot = ck.point(f["pivot"], "fin.pivot", "root-mid")
@@ -513,24 +584,29 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     m = cfg["mesh"]
     thinnest = min(p.thickness for p in plies)
     if m["fin_size"] == "auto":
-        fin_size = thinnest / 2
+        # 2D: two elements through the thinnest ply; 3D: the plate's element size in its plane.
+        fin_size = thinnest / 2 if model == "2d" else planform.length / 32
     else:
         fin_size = ck.number(m["fin_size"], "mesh.fin_size", positive=True)
-        if fin_size > thinnest:
+        if model == "2d" and fin_size > thinnest:
             ck.fail("mesh.fin_size", f"{fin_size:g} m is larger than the thinnest ply "
                                      f"({thinnest:g} m): at least one element through every ply")
     far = ck.number(m["far_size"], "mesh.far_size", positive=True)
-    if far < fin_size:
+    if model == "2d" and far < fin_size:
         ck.fail("mesh.far_size", f"must not be smaller than fin_size ({fin_size:g} m)")
     grading = ck.number(m["grading"], "mesh.grading", positive=True)
 
     modes = ck.integer(cfg["modal"]["modes"], "modal.modes", 1)
     media = cfg["modal"]["media"]
+    if model == "3d" and "media" not in (data.get("modal") or {}):
+        media = ["vacuum"]                       # the 3D fin's default until the 3D pool exists
     if isinstance(media, str):
         media = [media]
     if not isinstance(media, list) or not media:
         ck.fail("modal.media", f"expected a list of {', '.join(MEDIA)}")
     media = tuple(ck.choice(md, f"modal.media[{i}]", MEDIA) for i, md in enumerate(media))
+    if model == "3d" and any(md != "vacuum" for md in media):
+        ck.fail("modal.media", "a 3D fin is solved in vacuum (the 3D pool is not built yet): media: [vacuum]")
 
     d = cfg["dynamic"]
     kin = d["kinematics"]
@@ -562,7 +638,8 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     if not isinstance(st["gravity"], bool):
         ck.fail("static.gravity", f"expected true or false, got {_typename(st['gravity'])}")
     static = StaticLoads((ck.number(tf[0], "static.tip_force[0]"), ck.number(tf[1], "static.tip_force[1]")),
-                         ck.number(st["pressure"], "static.pressure"), st["gravity"])
+                         ck.number(st["pressure"], "static.pressure"), st["gravity"],
+                         ck.number(st["tip_moment"], "static.tip_moment"))
     output = cfg["output"]
     if not isinstance(output, str) or not output:
         ck.fail("output", "expected a file path such as results/{name}.h5")
@@ -572,8 +649,8 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
         ck.fail("output", "only the placeholder {name} is known")
 
     return Case(
-        name=name, source=source,
-        fin=Fin(tuple(plies), (x0, y0), pivot),
+        name=name, source=source, model=model,
+        fin=Fin(tuple(plies), (x0, y0), pivot, planform),
         materials=materials, section=section, water_density=rho0, sound_speed=c0,
         pool=Pool(L, H, bounds), mesh=MeshSizes(fin_size, far, grading),
         modes=modes, media=media, dynamic=dyn, output=output, resolved=cfg, static=static,

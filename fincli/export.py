@@ -1,7 +1,8 @@
 """ParaView export: mode shapes and dynamic snapshots as VTU files with .pvd collections.
 
-Two meshes per file set: the fin (P2, 6-node triangles, displacement [m]) and the water (P1
-triangles, pressure [Pa]). Vectors are padded to three components so ParaView can warp.
+Two meshes per file set: the fin (P2, 6-node triangles, displacement [m]; for a 3D fin the
+plate's quadrilaterals with its mid-plane displacement) and the water (P1 triangles, pressure
+[Pa]). 2D vectors are padded to three components so ParaView can warp.
 meshio writes the VTU files (binary, compressed); the .pvd collections are written here.
 """
 
@@ -41,9 +42,14 @@ def export(result: str | Path, out_dir: str | Path) -> list[Path]:
     with open_result(result) as f:
         name = str(f.attrs["name"])
         m = f["mesh"]
-        fin_pts = _pad3(m["fin_nodes"][()])
-        fin_cells = [("triangle6", m["fin_elements"][()])]
-        ply = m["fin_element_ply"][()]
+        if m.attrs.get("model") == "3d":           # a plate: MITC4 quadrilaterals in y = 0
+            fin_pts = m["fin_nodes"][()]
+            fin_cells = [("quad", m["fin_elements"][()])]
+            ply = m["fin_element_region"][()]
+        else:
+            fin_pts = _pad3(m["fin_nodes"][()])
+            fin_cells = [("triangle6", m["fin_elements"][()])]
+            ply = m["fin_element_ply"][()]
         has_p = "pressure_nodes" in m
         if has_p:
             pn = m["pressure_nodes"][()]
@@ -56,7 +62,7 @@ def export(result: str | Path, out_dir: str | Path) -> list[Path]:
 
         def write_pair(stem, u, p):
             files = []
-            fm = meshio.Mesh(fin_pts, fin_cells, point_data={"displacement [m]": _pad3(u)},
+            fm = meshio.Mesh(fin_pts, fin_cells, point_data={"displacement [m]": u if u.shape[1] == 3 else _pad3(u)},
                              cell_data={"ply": [ply]})
             fn = out / f"{stem}_fin.vtu"
             _write_vtu(fm, fn)

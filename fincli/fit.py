@@ -248,7 +248,7 @@ class FinModel:
         """The tip deflection (downwards positive) under the case's static loads, u and the
         adjoint w (K w = e_tip), and the full load vector."""
         s, st = self.sys, self.case.static
-        f = load_vector(s, st.tip_force, st.pressure, st.gravity)
+        f = load_vector(s, st.tip_force, st.pressure, st.gravity, st.tip_moment)
         lu = s.factor("K")
         u = lu.solve(f[s.u_free])
         ix, iy = s.tip_dofs()

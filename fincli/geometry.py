@@ -76,6 +76,11 @@ def mesh_key(case: Case) -> str:
     """A digest of everything the mesh depends on."""
     import gmsh
 
+    if case.model == "3d":
+        from .plate.mesh import key_data
+
+        data = {**key_data(case), "gmsh": gmsh.__version__}
+        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
     f = case.fin
     data = {
         "format": MESH_FORMAT,
@@ -101,14 +106,14 @@ def get_mesh(case: Case, mesh_dir: str | Path = "meshes", progress=None) -> tupl
     with _lock(mesh_dir, case.name):
         if path.exists() and keyfile.exists() and keyfile.read_text().strip() == key:
             try:
-                return read_msh(path), True
+                return read_msh(path, case.model), True
             except MeshError:
                 pass  # unreadable: rebuild below
         files.check_writable(mesh_dir, directory=True)
         with files.atomic(path) as tmp:
             _build(case, tmp)
             _check_complete(tmp)
-            mesh = read_msh(tmp)
+            mesh = read_msh(tmp, case.model)
         files.write_bytes(keyfile, (key + "\n").encode())
     return mesh, False
 
@@ -153,7 +158,7 @@ def build_mesh(case: Case) -> Mesh:
     with tempfile.TemporaryDirectory() as d:
         p = Path(d) / "mesh.msh"
         _build(case, p)
-        return read_msh(p)
+        return read_msh(p, case.model)
 
 
 @contextlib.contextmanager
@@ -182,9 +187,13 @@ def _gmsh_session():
 
 
 def _build(case: Case, path: Path) -> None:
+    if case.model == "3d":
+        from .plate.mesh import build_model
+    else:
+        build_model = _build_model
     with _gmsh_session() as gmsh:
         try:
-            _build_model(gmsh, case, path)
+            build_model(gmsh, case, path)
         except Exception as exc:  # gmsh raises bare Exceptions with its last error
             raise MeshError(f"gmsh could not mesh the case: {exc}") from None
 
@@ -264,11 +273,16 @@ def _build_model(gmsh, case: Case, path: Path) -> None:
     gmsh.write(str(path))
 
 
-def read_msh(path: str | Path) -> Mesh:
-    """Read a mesh written by `_build` (physical groups by name)."""
+def read_msh(path: str | Path, model: str = "2d"):
+    """Read a mesh written by `_build` (physical groups by name): a `Mesh`, or for a 3D case a
+    `plate.mesh.PlateMesh`."""
+    if model == "3d":
+        from .plate.mesh import read_model
+    else:
+        read_model = _read_model
     with _gmsh_session() as gmsh:
         try:
-            return _read_model(gmsh, path)
+            return read_model(gmsh, path)
         except MeshError:
             raise
         except Exception as exc:

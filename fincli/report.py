@@ -54,11 +54,19 @@ class ResultCase:
                 self.dynamic["attrs"] = dict(g.attrs)
                 self.dynamic["snap_time"] = g["snapshots/time"][()]
             m = f["mesh"]
-            self.mesh = {k: m[k][()] for k in ("points", "triangles", "region", "fin_nodes", "fin_elements")}
+            self.model = str(m.attrs.get("model", "2d"))
+            if self.model == "3d":
+                self.mesh = {k: m[k][()] for k in ("fin_nodes", "fin_elements")}
+                if "vacuum" in f.get("modal", {}):
+                    self.modal["vacuum"]["u"] = f["modal/vacuum/u"][:6]
+            else:
+                self.mesh = {k: m[k][()] for k in ("points", "triangles", "region", "fin_nodes", "fin_elements")}
             if "pressure_nodes" in m:
                 self.mesh["pressure_nodes"] = m["pressure_nodes"][()]
         match = re.match(r"([A-Za-z]+)-?(\d+)L", self.name)
         self.family = match.group(1) if match else self.name
+        if self.model == "3d":
+            self.family += " (3D)"
 
     def snapshots_at(self, times):
         """(u, p) snapshots closest to the given times."""
@@ -178,6 +186,55 @@ def figure_mesh(mesh, path: Path, title: str = "") -> Path:
     fig.suptitle(title)
     _save(fig, path)
     return path
+
+
+def plate_mode_kind(nodes: np.ndarray, quads: np.ndarray, u: np.ndarray) -> str:
+    """bending, torsion or in-plane: a mode whose deflection w is small against its in-plane
+    motion is in-plane; else torsion when w is mostly antisymmetric across the blade's centre
+    line z = 0 (w interpolated linearly at the mirror image (x, -z) of every node), bending
+    when mostly symmetric; '' for a planform that is not symmetric about z = 0."""
+    from matplotlib.tri import LinearTriInterpolator, Triangulation
+
+    w, inplane = u[:, 1], np.hypot(u[:, 0], u[:, 2])
+    if np.linalg.norm(w) < 0.3 * np.linalg.norm(inplane):
+        return "in-plane"
+    tri = Triangulation(nodes[:, 0], nodes[:, 2], np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]]))
+    mirrored = np.ma.filled(LinearTriInterpolator(tri, w)(nodes[:, 0], -nodes[:, 2]), np.nan)
+    # Outline nodes mirror onto the outline and may fall outside by round-off: left out, unless
+    # most nodes do (a planform that is not symmetric).
+    if np.mean(np.isnan(mirrored)) > 0.5:
+        return ""
+    ok = ~np.isnan(mirrored)
+    anti = 0.5 * (w[ok] - mirrored[ok])
+    return "torsion" if np.sum(anti ** 2) > 0.5 * np.sum(w[ok] ** 2) else "bending"
+
+
+def figure_plate_modes(c: ResultCase, out: Path) -> tuple[str, list[str]] | None:
+    """Contours of the deflection w on the planform, the first six vacuum modes of a 3D fin."""
+    if c.model != "3d" or "u" not in c.modal.get("vacuum", {}):
+        return None
+    plt = _mpl()
+    m = c.modal["vacuum"]
+    nodes, quads = c.mesh["fin_nodes"], c.mesh["fin_elements"]
+    tri = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    fig, axes = plt.subplots(2, 3, figsize=(11, 6.5), constrained_layout=True)
+    kinds = []
+    for j, ax in enumerate(axes.ravel()[: len(m["u"])]):
+        u = m["u"][j]
+        kind = plate_mode_kind(nodes, quads, u)
+        kinds.append(kind)
+        w = u[:, 1]
+        lim = np.abs(w).max() or 1.0
+        ax.tricontourf(nodes[:, 0], nodes[:, 2], tri, w, levels=np.linspace(-lim, lim, 21), cmap="RdBu_r")
+        ax.tricontour(nodes[:, 0], nodes[:, 2], tri, w, levels=[0.0], colors="k", linewidths=0.8)
+        ax.set_aspect("equal")
+        ax.set_title(f"mode {j + 1}: {m['frequency'][j]:.2f} Hz" + (f" ({kind})" if kind else ""), fontsize=9)
+        ax.set_xlabel("x [m]", fontsize=8)
+        ax.set_ylabel("z [m]", fontsize=8)
+    fig.suptitle(f"{c.name} in vacuum: deflection w on the planform (red up, blue down, black: nodal lines)")
+    path = out / f"plate_modes_{c.name}.png"
+    _save(fig, path)
+    return path.name, kinds
 
 
 def figure_mode_shapes(c: ResultCase, out: Path) -> str | None:
@@ -310,6 +367,18 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
     for (fam, medium), (o, p, same) in sorted(orders.items()):
         lines.append(f"| {fam} | {medium} | {o} | {p} | {'yes' if same else 'no'} |")
     lines.append("")
+    plates = [c for c in cases if c.model == "3d"]
+    if plates:
+        lines += ["## 3D plates: mode shapes in vacuum", "",
+                  "Deflection w on the planform; a mode is torsion when w is mostly antisymmetric across the "
+                  "blade's centre line, bending when mostly symmetric.", ""]
+        for c in plates:
+            drawn = figure_plate_modes(c, out)
+            if drawn:
+                name, kinds = drawn
+                lines += [f"{c.name}: " + ", ".join(f"mode {i + 1} {k or '?'} ({c.modal['vacuum']['frequency'][i]:.2f} Hz)"
+                                                      for i, k in enumerate(kinds)) + ".", "",
+                          f"![{c.name} plate modes]({name})", ""]
     five = [c for c in cases if c.n_plies == 5 and "water" in c.modal]
     if five:
         lines += ["## Mode shapes in water (paper Fig. 2)", ""]

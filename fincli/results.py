@@ -71,9 +71,13 @@ def estimate_size(sys_, modes: int = 0, media=(), steps: int = 0, snapshots: int
     `old` (bounded by its size)."""
     nn = len(sys_.u_nodes)
     npn = len(sys_.p_vertices) if sys_.has_water else 0
-    m = sys_.mesh
-    mesh = 16 * (len(m.points) + nn) + 8 * (3 * len(m.triangles) + 7 * len(sys_.tri6)) // 3
-    field = 8 * (2 * nn + npn)
+    if hasattr(sys_, "mesh_arrays"):
+        mesh = sum(np.asarray(a).nbytes for a, _, _ in sys_.mesh_arrays().values())
+        field = 8 * 5 * nn
+    else:
+        m = sys_.mesh
+        mesh = 16 * (len(m.points) + nn) + 8 * (3 * len(m.triangles) + 7 * len(sys_.tri6)) // 3
+        field = 8 * (2 * nn + npn)
     shapes = sum(modes * field * (2 if md == "water" and sys_.B is not None else 1) for md in media)
     carried = Path(old).stat().st_size if old is not None and Path(old).exists() else 0
     return mesh + shapes + 8 * 12 * (steps + 1) + snapshots * field + carried
@@ -153,6 +157,13 @@ class ResultWriter:
 
     def mesh(self, sys_):
         g = self.f.create_group("mesh")
+        if hasattr(sys_, "mesh_arrays"):           # a plate (3D): the system says what it holds
+            for name, (data, units, desc) in sys_.mesh_arrays().items():
+                _dataset(g, name, data, units, True, description=desc)
+            for k, v in sys_.mesh_attrs().items():
+                g.attrs[k] = v
+            return
+        g.attrs["model"] = "2d"
         m = sys_.mesh
         _dataset(g, "points", m.points, "m", True)
         _dataset(g, "triangles", m.triangles, "1", True)
@@ -175,6 +186,9 @@ class ResultWriter:
         _dataset(g, "residual", res.residual, "1", description="normwise backward error")
         _dataset(g, "u", sys_.expand_u(res.u), "m", True,
                  description="mode shapes on /mesh/fin_nodes, u^T M u + p^T H p / omega^4 = 1")
+        if hasattr(sys_, "expand_rotation"):
+            _dataset(g, "rotation", sys_.expand_rotation(res.u), "rad", True,
+                     description="plate rotations (about x, about z) of the mode shapes")
         if res.p is not None:
             _dataset(g, "p", sys_.expand_p(res.p), "Pa", True, description="on /mesh/pressure_nodes")
         if res.damping_ratio is not None:
@@ -190,6 +204,15 @@ class ResultWriter:
     def static(self, res):
         g = self.f.create_group("static")
         g.attrs["config"] = self.case.resolved_yaml()
+        if res.units is not None:                  # a plate (3D)
+            for name, (units, desc) in res.units.items():
+                data = res.rotation if name == "rotation" else getattr(res, name)
+                _dataset(g, name, data, units, description=desc)
+            g.attrs["load_work"] = res.load_work
+            g.attrs["strain_energy"] = res.strain_energy
+            for k, v in res.loads.items():
+                g.attrs[k] = v
+            return
         _dataset(g, "u", res.u, "m", description="on /mesh/fin_nodes, clamped root, in air")
         _dataset(g, "tip_displacement", res.tip_displacement, "m",
                  description="(x, y) of the tip's mid-thickness point (/mesh attrs tip_node)")
@@ -255,15 +278,26 @@ def describe(path: str | Path) -> str:
         a = f.attrs
         lines = [f"{path}: case {a['name']}, written by fincli {a['version']} on {a['created']}"]
         m = f["mesh"]
-        lines.append(f"  mesh: {len(m['points'])} vertices, {len(m['triangles'])} triangles, "
-                     f"{len(m['fin_nodes'])} fin P2 nodes")
+        if m.attrs.get("model") == "3d":
+            lines.append(f"  mesh (3D plate): {len(m['fin_nodes'])} nodes, {len(m['fin_elements'])} MITC4 "
+                         f"quadrilaterals, {len(m.attrs['regions'])} laminate regions")
+        else:
+            lines.append(f"  mesh: {len(m['points'])} vertices, {len(m['triangles'])} triangles, "
+                         f"{len(m['fin_nodes'])} fin P2 nodes")
         for medium in f.get("modal", {}):
             g = f["modal"][medium]
             fr = g["frequency"][()]
             share = g["fin_energy_fraction"][()]
             cells = [f"{x:.4g}" + ("" if s > 0.5 else " (pool)") for x, s in zip(fr, share)]
             lines.append(f"  modal/{medium} [Hz]: " + ", ".join(cells))
-        if "static" in f:
+        if "static" in f and f["static/tip_displacement"].shape == (3,):
+            g = f["static"]
+            ux, uy, uz = g["tip_displacement"][()]
+            lines.append(f"  static (3D; tip force [{', '.join(f'{v:g}' for v in g.attrs['tip_force'])}] N, tip moment "
+                         f"{g.attrs['tip_moment']:g} N m, pressure {g.attrs['pressure']:g} Pa): tip ({ux * 1e3:.4g}, "
+                         f"{uy * 1e3:.4g}, {uz * 1e3:.4g}) mm; root reaction "
+                         + ", ".join(f"{v:.4g}" for v in g["root_reaction"][()]))
+        elif "static" in f:
             g = f["static"]
             ux, uy = g["tip_displacement"][()]
             rx, ry, mz = g["root_reaction"][()]

@@ -37,7 +37,12 @@ def prepare(case: Case, mesh_dir: str | Path = "meshes", water: bool = True) -> 
     t0 = time.perf_counter()
     mesh, reused = get_mesh(case, mesh_dir)
     t1 = time.perf_counter()
-    sys_ = assemble(case, mesh, water=water)
+    if case.model == "3d":
+        from .plate.system import assemble as assemble_plate
+
+        sys_ = assemble_plate(case, mesh)
+    else:
+        sys_ = assemble(case, mesh, water=water)
     t2 = time.perf_counter()
     _load_or_store_ordering(sys_, Path(mesh_dir) / f"{case.name}.order.npz", mesh_key(case))
     t3 = time.perf_counter()
@@ -119,6 +124,8 @@ def run_dynamic(case: Case, output: str | Path, mesh_dir: str | Path = "meshes",
     a closed pool (no free side) has no reduced model and is solved on the full one."""
     say = status or (lambda msg: None)
     warn = warn or (lambda msg: None)
+    if case.model == "3d":
+        raise ConfigError(case.source, "model", "fin dynamic of a 3D fin needs the 3D pool, which is not built yet")
     files.check_writable(output)
     say("meshing and assembling")
     prep = prepared or prepare(case, mesh_dir, water=True)
@@ -160,14 +167,21 @@ def run_static(case: Case, output: str | Path, mesh_dir: str | Path = "meshes", 
     files.check_writable(output)
     say("meshing and assembling")
     prep = prepare(case, mesh_dir, water=False)
-    t0 = time.perf_counter()
-    full_K = assemble(case, prep.system.mesh, water=False, clamp=False).K
-    prep.timings["assembly (all dofs)"] = time.perf_counter() - t0
-    _space(output, estimate_size(prep.system, modes=1, media=("vacuum",), old=output), warn)
-    say("solving")
-    t0 = time.perf_counter()
     st = case.static
-    res = stat.solve(prep.system, full_K, st.tip_force, st.pressure, st.gravity)
+    if case.model == "3d":
+        from .plate.system import solve_static
+
+        say("solving")
+        t0 = time.perf_counter()
+        res = solve_static(prep.system, st.tip_force, st.pressure, st.gravity, st.tip_moment)
+    else:
+        t0 = time.perf_counter()
+        full_K = assemble(case, prep.system.mesh, water=False, clamp=False).K
+        prep.timings["assembly (all dofs)"] = time.perf_counter() - t0
+        _space(output, estimate_size(prep.system, modes=1, media=("vacuum",), old=output), warn)
+        say("solving")
+        t0 = time.perf_counter()
+        res = stat.solve(prep.system, full_K, st.tip_force, st.pressure, st.gravity, st.tip_moment)
     prep.timings["solve"] = time.perf_counter() - t0
     with ResultWriter(output, case) as w:
         w.mesh(prep.system)

@@ -8,6 +8,9 @@
 - f_pressure: p [Pa] on the top face, every outline edge whose outward normal points up:
   f_i = -int p n N_i ds (a positive p pushes the top face down).
 - f_gravity: the fin's own weight, -g int rho N_i e_y, g = 9.81 m/s^2.
+- f_moment: a tip moment M [N m per metre of span] about the span axis (counter-clockwise) as
+  the linear traction t_x = -M (y - y_c) / I over the tip edge, I = int (y - y_c)^2 ds (exact
+  by 2-point Gauss: N_i t is cubic along a P2 edge).
 
 Kept: u on every fin node; the tip's displacement (the mid-thickness point of the tip edge,
 `System.tip`); the tip rotation phi, the rotation of the tip section fitted to its nodes as
@@ -37,6 +40,8 @@ class StaticResult:
     load_work: float              # f . u [J/m]
     strain_energy: float          # u^T K u / 2 [J/m]
     loads: dict                   # the case's static section
+    units: dict | None = None     # units and descriptions of the 3D model's datasets (None: 2D)
+    rotation: np.ndarray | None = None   # 3D: (nn, 2) rotations about x and z [rad]
 
 
 def tip_edges(sys_: System) -> np.ndarray:
@@ -60,11 +65,32 @@ def edge_loads(sys_: System, rows: np.ndarray, traction: np.ndarray) -> np.ndarr
     return f.ravel()
 
 
-def load_vector(sys_: System, tip_force, pressure: float, gravity: bool) -> np.ndarray:
+def moment_loads(sys_: System, rows: np.ndarray, moment: float) -> np.ndarray:
+    """t_x = -M (y - y_c) / I over the (vertical) edges `rows`, y_c their centroid: a couple M."""
+    from .fem.elements import gauss_line, p2_edge_shape
+
+    edges, _, _ = sys_.outline
+    e = edges[rows]
+    a, b = sys_.u_nodes[e[:, 0]], sys_.u_nodes[e[:, 1]]
+    length = np.linalg.norm(b - a, axis=1)
+    s, w = gauss_line(2)
+    y = a[:, 1, None] + s[None] * (b - a)[:, 1, None]                  # (k, q)
+    yc = np.sum(w * y * length[:, None]) / length.sum()
+    inertia = np.sum(w * (y - yc) ** 2 * length[:, None])
+    t = -moment * (y - yc) / inertia
+    N = p2_edge_shape(s)                                               # (q, 3)
+    f = np.zeros((len(sys_.u_nodes), 2))
+    np.add.at(f[:, 0], e, np.einsum("q,kq,qi,k->ki", w, t, N, length))
+    return f.ravel()
+
+
+def load_vector(sys_: System, tip_force, pressure: float, gravity: bool, tip_moment: float = 0.0) -> np.ndarray:
     """The static load on every fin dof (interleaved, the clamped ones included)."""
     edges, normals, _ = sys_.outline
     f = np.zeros(2 * len(sys_.u_nodes))
     tip = tip_edges(sys_)
+    if tip_moment:
+        f += moment_loads(sys_, tip, tip_moment)
     if np.any(tip_force):
         e = edges[tip]
         height = np.linalg.norm(sys_.u_nodes[e[:, 1]] - sys_.u_nodes[e[:, 0]], axis=1).sum()
@@ -77,11 +103,12 @@ def load_vector(sys_: System, tip_force, pressure: float, gravity: bool) -> np.n
     return f
 
 
-def solve(sys_: System, full_K, tip_force=(0.0, -10.0), pressure: float = 0.0, gravity: bool = False) -> StaticResult:
+def solve(sys_: System, full_K, tip_force=(0.0, -10.0), pressure: float = 0.0, gravity: bool = False,
+          tip_moment: float = 0.0) -> StaticResult:
     """The static response. sys_: the clamped fin (`assemble(..., water=False)`); full_K: the
     stiffness on every dof, clamped ones included (`assemble(..., clamp=False).K`), for the
     root reaction."""
-    f = load_vector(sys_, tip_force, pressure, gravity)
+    f = load_vector(sys_, tip_force, pressure, gravity, tip_moment)
     free = sys_.u_free
     u_free = LU(sys_.K).solve(f[free])
     u = np.zeros_like(f)
@@ -104,4 +131,5 @@ def solve(sys_: System, full_K, tip_force=(0.0, -10.0), pressure: float = 0.0, g
     phi = -float(np.polyfit(y, U[tn, 0], 1)[0])
     return StaticResult(U, U[sys_.tip].copy(), phi, np.array([Rx, Ry, Mz]), float(f @ u),
                         float(0.5 * u_free @ (sys_.K @ u_free)),
-                        {"tip_force": list(map(float, tip_force)), "pressure": float(pressure), "gravity": bool(gravity)})
+                        {"tip_force": list(map(float, tip_force)), "tip_moment": float(tip_moment),
+                         "pressure": float(pressure), "gravity": bool(gravity)})

@@ -1,0 +1,9 @@
+# Seed study, family B in 3D (90/0/90/0/90 (first ply spanwise)): 4 plies.
+extends: base.yaml
+name: B-4L-3d
+fin:
+  layers:
+    - {length: 0.8, angle: 90}
+    - {length: 0.6, angle: 0}
+    - {length: 0.5, angle: 90}
+    - {length: 0.4, angle: 0}

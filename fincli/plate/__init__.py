@@ -1,0 +1,12 @@
+"""The 3D fin: a laminated plate in its mid-plane (`model: 3d`).
+
+    laminate.py   ply stiffness in the plate's axes; A, B, D, shear and inertia of a stack
+    element.py    the MITC4 plate element (first-order shear deformation), vectorised
+    mesh.py       the planform and its ply regions, meshed in quadrilaterals with gmsh
+    system.py     a plate's matrices, supports and loads: the `System` the solvers take
+
+Axes: x along the fin from the root, z across it (the planform is in the x-z plane), y
+through the thickness (the 2D model's y). Unknowns per node: the mid-plane's u_x, u_z and
+w = u_y, and the rotations beta_x, beta_z of u = u0 + y beta (so that the transverse shears
+are gamma_xy = w,x + beta_x and gamma_zy = w,z + beta_z).
+"""
