@@ -385,6 +385,16 @@ class _Checker:
             self.fail(key, f"must be >= {lo}")
         return int(value)
 
+    def bounds(self, spec: dict, key: str, hint: str = "") -> tuple[float, float]:
+        """The numbers `from` < `to` of a range {from, to, ...} at key."""
+        for b in ("from", "to"):
+            if b not in spec:
+                self.fail(_join(key, b), "required" + hint)
+        lo, hi = self.number(spec["from"], _join(key, "from")), self.number(spec["to"], _join(key, "to"))
+        if not lo < hi:
+            self.fail(key, f"the range is the wrong way round (from {lo:g} is not below to {hi:g})")
+        return lo, hi
+
     def choice(self, value, key: str, choices) -> str:
         if not isinstance(value, str) or value not in choices:
             self.fail(key, f"expected one of {', '.join(choices)}, got {value!r}")

@@ -111,12 +111,7 @@ def load_fit(case_path: str | Path, path: str | Path, overrides: dict | None = N
             ck.fail(key, "fin fit identifies material and water constants (materials.*, water.*); "
                          "a key that changes the geometry needs fin sweep or fin optimize")
         ck.keys(spec, ["from", "to", "start"], key)
-        for b in ("from", "to"):
-            if b not in spec:
-                ck.fail(_join(key, b), "required")
-        lo, hi = ck.number(spec["from"], _join(key, "from")), ck.number(spec["to"], _join(key, "to"))
-        if not lo < hi:
-            ck.fail(key, f"the bounds are the wrong way round (from {lo:g} is not below to {hi:g})")
+        lo, hi = ck.bounds(spec, key)
         start = None
         if "start" in spec:
             start = ck.number(spec["start"], _join(key, "start"), lo=lo, hi=hi)

@@ -289,12 +289,24 @@ def read_msh(path: str | Path, model: str = "2d"):
             raise MeshError(f"cannot read mesh {path}: {exc}") from None
 
 
-def _read_model(gmsh, path) -> Mesh:
-    gmsh.open(str(path))
+def sorted_nodes(gmsh) -> tuple[np.ndarray, np.ndarray]:
+    """The open model's node tags, ascending, and their (x, y) coordinates."""
     tags, xyz, _ = gmsh.model.mesh.getNodes()
     order = np.argsort(tags)
-    tags = tags[order]
-    points = xyz.reshape(-1, 3)[order, :2].copy()
+    return tags[order], xyz.reshape(-1, 3)[order, :2].copy()
+
+
+def compact(points: np.ndarray, cells: np.ndarray, edges: dict) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Keep only the points that cells use, numbered compactly (cells and edges renumbered)."""
+    used = np.unique(cells)
+    remap = -np.ones(len(points), np.int64)
+    remap[used] = np.arange(len(used))
+    return points[used], remap[cells], {k: remap[v] for k, v in edges.items()}
+
+
+def _read_model(gmsh, path) -> Mesh:
+    gmsh.open(str(path))
+    tags, points = sorted_nodes(gmsh)
 
     def index(node_tags):
         return np.searchsorted(tags, node_tags)
@@ -326,13 +338,7 @@ def _read_model(gmsh, path) -> Mesh:
 
     triangles = np.concatenate(tris).astype(np.int64)
     region = np.concatenate(region).astype(np.int64)
-    # Keep only the nodes that triangles use, numbered compactly.
-    used = np.unique(triangles)
-    remap = -np.ones(len(points), np.int64)
-    remap[used] = np.arange(len(used))
-    points = points[used]
-    triangles = remap[triangles]
-    edges = {k: remap[v] for k, v in edges.items()}
+    points, triangles, edges = compact(points, triangles, edges)
     # Counter-clockwise orientation.
     p = points[triangles]
     area2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1])

@@ -149,13 +149,10 @@ def build_model(gmsh, case: Case, path: Path) -> None:
 
 
 def read_model(gmsh, path) -> PlateMesh:
-    from ..geometry import MeshError
+    from ..geometry import MeshError, compact, sorted_nodes
 
     gmsh.open(str(path))
-    tags, xyz, _ = gmsh.model.mesh.getNodes()
-    order = np.argsort(tags)
-    tags = tags[order]
-    points = xyz.reshape(-1, 3)[order, :2].copy()
+    tags, points = sorted_nodes(gmsh)
     groups = {gmsh.model.getPhysicalName(d, t): (d, t) for d, t in gmsh.model.getPhysicalGroups()}
     quads, region, regions = [], [], []
     names = sorted((n for n in groups if n.startswith("region")), key=lambda n: int(n[6:n.index(":")]))
@@ -181,11 +178,7 @@ def read_model(gmsh, path) -> PlateMesh:
         edges[name] = np.concatenate(segs) if segs else np.zeros((0, 2), int)
     quads = np.concatenate(quads).astype(np.int64)
     region = np.concatenate(region).astype(np.int64)
-    used = np.unique(quads)
-    remap = -np.ones(len(points), np.int64)
-    remap[used] = np.arange(len(used))
-    points, quads = points[used], remap[quads]
-    edges = {k: remap[v] for k, v in edges.items()}
+    points, quads, edges = compact(points, quads, edges)
     p = points[quads]
     area2 = ((p[:, 2, 0] - p[:, 0, 0]) * (p[:, 3, 1] - p[:, 1, 1]) - (p[:, 3, 0] - p[:, 1, 0]) * (p[:, 2, 1] - p[:, 0, 1]))
     flip = area2 < 0

@@ -99,12 +99,7 @@ def _values(ck: _Checker, spec, key: str, need_num: bool) -> Values:
             ck.fail(_join(key, "choices"), "expected a list of values")
         return Values(choices=tuple(spec["choices"]))
     ck.keys(spec, ["from", "to", "num"], key)
-    for b in ("from", "to"):
-        if b not in spec:
-            ck.fail(_join(key, b), "required (or give a list of values)")
-    lo, hi = ck.number(spec["from"], _join(key, "from")), ck.number(spec["to"], _join(key, "to"))
-    if not lo < hi:
-        ck.fail(key, f"the range is the wrong way round (from {lo:g} is not below to {hi:g})")
+    lo, hi = ck.bounds(spec, key, " (or give a list of values)")
     num = None
     if "num" in spec:
         num = ck.integer(spec["num"], _join(key, "num"), 1)
