@@ -318,6 +318,7 @@ def format_dynamic_summary(name: str, h: dict, summary: dict) -> str:
     lines = [f"{name}: {len(h['time']) - 1} steps to t = {h['time'][-1]:.3f} s; "
              f"tip deflection peak {np.abs(h['tip_displacement'][:, 1]).max() * 1e3:.2f} mm"]
     units = {"thrust": "N/m", "lift": "N/m", "moment": "N m/m"}
+    units = {q: h.get("units", {}).get(q, u) for q, u in units.items()}     # N, N m for a 3D fin
     n = summary.get("cycles", 0)
     if n:
         lines.append(f"{'cycle':>5}  " + "  ".join(f"{q + ' ' + stat:>14}" for q in units for stat in ("mean", "peak")))

@@ -55,7 +55,9 @@ DEFAULTS: dict[str, Any] = {
     "pool": {
         "length": 5.0,
         "depth": 2.0,
-        "boundaries": {"top": "free", "bottom": "rigid", "left": "rigid", "right": "rigid"},
+        "width": 3.0,
+        "boundaries": {"top": "free", "bottom": "rigid", "left": "rigid", "right": "rigid",
+                       "front": "rigid", "back": "rigid"},
     },
     "mesh": {"fin_size": "auto", "far_size": 0.1, "grading": 0.5},
     "modal": {"modes": 8, "media": ["vacuum", "water"]},
@@ -84,6 +86,7 @@ PHASE_KEYS = ("E", "nu", "density")
 MEDIA = ("vacuum", "water", "water-incompressible")
 BOUNDARY_KINDS = ("free", "rigid", "absorbing")
 SIDES = ("top", "bottom", "left", "right")
+SIDES_3D = SIDES + ("front", "back")       # z = 0 and z = width
 
 
 # ----------------------------------------------------------------------------- typed case
@@ -130,6 +133,7 @@ class Pool:
     length: float
     depth: float
     boundaries: dict[str, str]
+    width: float | None = None     # 3D: the pool's extent in z [m]
 
 
 @dataclass(frozen=True)
@@ -578,12 +582,28 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     L = ck.number(cfg["pool"]["length"], "pool.length", positive=True)
     H = ck.number(cfg["pool"]["depth"], "pool.depth", positive=True)
     b = cfg["pool"]["boundaries"]
-    bounds = {s: ck.choice(b[s], f"pool.boundaries.{s}", BOUNDARY_KINDS) for s in SIDES}
+    user_pool = data.get("pool") or {}
+    if model == "2d":      # (a resolved 2D config carries their defaults: only other values are refused)
+        if user_pool.get("width", DEFAULTS["pool"]["width"]) != DEFAULTS["pool"]["width"]:
+            ck.fail("pool.width", "only for model: 3d (the 2D pool has no width)")
+        for k in ("front", "back"):
+            if (user_pool.get("boundaries") or {}).get(k, "rigid") != "rigid":
+                ck.fail(f"pool.boundaries.{k}", "only for model: 3d (the 2D pool has no front or back)")
+    W = ck.number(cfg["pool"]["width"], "pool.width", positive=True) if model == "3d" else None
+    bounds = {s: ck.choice(b[s], f"pool.boundaries.{s}", BOUNDARY_KINDS) for s in (SIDES if model == "2d" else SIDES_3D)}
 
     root = ck.point(f["root"], "fin.root", "center")
     if root is None:
         root = ((L - plies[0].length) / 2, H / 2 - height / 2)
     x0, y0 = root
+    if model == "3d":
+        # The plate (its root stack's mid-plane) at y0 + height / 2, centred across the pool.
+        zs = [z for _, z in planform.outline]
+        if not (0 < x0 and x0 + planform.length < L and 0 < y0 + height / 2 < H):
+            ck.fail("fin.root", f"the plate [{x0:g}, {x0 + planform.length:g}] m long at depth {y0 + height / 2:g} m "
+                                f"must lie inside the pool [0, {L:g}] x [0, {H:g}] m")
+        if max(zs) - min(zs) > W * (1 + 1e-9):
+            ck.fail("pool.width", f"{W:g} m is narrower than the planform ({max(zs) - min(zs):g} m across)")
     if model == "2d" and not (0 < x0 and x0 + plies[0].length < L and 0 < y0 and y0 + height < H):
         ck.fail("fin.root", f"the fin [{x0:g}, {x0 + plies[0].length:g}] x [{y0:g}, {y0 + height:g}] m "
                             f"must lie inside the pool [0, {L:g}] x [0, {H:g}] m without touching a side")
@@ -608,15 +628,12 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
 
     modes = ck.integer(cfg["modal"]["modes"], "modal.modes", 1)
     media = cfg["modal"]["media"]
-    if model == "3d" and "media" not in (data.get("modal") or {}):
-        media = ["vacuum"]                       # the 3D fin's default until the 3D pool exists
     if isinstance(media, str):
         media = [media]
     if not isinstance(media, list) or not media:
         ck.fail("modal.media", f"expected a list of {', '.join(MEDIA)}")
     media = tuple(ck.choice(md, f"modal.media[{i}]", MEDIA) for i, md in enumerate(media))
-    if model == "3d" and any(md != "vacuum" for md in media):
-        ck.fail("modal.media", "a 3D fin is solved in vacuum (the 3D pool is not built yet): media: [vacuum]")
+
 
     d = cfg["dynamic"]
     kin = d["kinematics"]
@@ -662,6 +679,6 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
         name=name, source=source, model=model,
         fin=Fin(tuple(plies), (x0, y0), pivot, planform),
         materials=materials, section=section, water_density=rho0, sound_speed=c0,
-        pool=Pool(L, H, bounds), mesh=MeshSizes(fin_size, far, grading),
+        pool=Pool(L, H, bounds, W), mesh=MeshSizes(fin_size, far, grading),
         modes=modes, media=media, dynamic=dyn, output=output, resolved=cfg, static=static,
     )

@@ -72,12 +72,16 @@ class Mesh:
         }
 
 
-def mesh_key(case: Case) -> str:
-    """A digest of everything the mesh depends on."""
+def mesh_key(case: Case, part: str = "fin") -> str:
+    """A digest of everything the mesh depends on (a 3D case has two: the plate's, part
+    "fin", and the pool's, part "pool")."""
     import gmsh
 
     if case.model == "3d":
-        from .plate.mesh import key_data
+        if part == "pool":
+            from .plate.pool import key_data
+        else:
+            from .plate.mesh import key_data
 
         data = {**key_data(case), "gmsh": gmsh.__version__}
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
@@ -93,27 +97,28 @@ def mesh_key(case: Case) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def get_mesh(case: Case, mesh_dir: str | Path = "meshes", progress=None) -> tuple[Mesh, bool]:
+def get_mesh(case: Case, mesh_dir: str | Path = "meshes", progress=None, part: str = "fin") -> tuple[Mesh, bool]:
     """The case's mesh, read from `mesh_dir` when its key matches, else built and stored.
 
     Returns (mesh, reused). Processes that want the same mesh name at once (the workers of a
     study) take turns (`_lock`): each finds either no mesh or a complete one with its key.
     """
     mesh_dir = Path(mesh_dir)
-    path = mesh_dir / f"{case.name}.msh"
-    keyfile = mesh_dir / f"{case.name}.key"
-    key = mesh_key(case)
-    with _lock(mesh_dir, case.name):
+    stem = case.name if part == "fin" else f"{case.name}.{part}"
+    path = mesh_dir / f"{stem}.msh"
+    keyfile = mesh_dir / f"{stem}.key"
+    key = mesh_key(case, part)
+    with _lock(mesh_dir, stem):
         if path.exists() and keyfile.exists() and keyfile.read_text().strip() == key:
             try:
-                return read_msh(path, case.model), True
+                return read_msh(path, case.model, part), True
             except MeshError:
                 pass  # unreadable: rebuild below
         files.check_writable(mesh_dir, directory=True)
         with files.atomic(path) as tmp:
-            _build(case, tmp)
+            _build(case, tmp, part)
             _check_complete(tmp)
-            mesh = read_msh(tmp, case.model)
+            mesh = read_msh(tmp, case.model, part)
         files.write_bytes(keyfile, (key + "\n").encode())
     return mesh, False
 
@@ -151,14 +156,14 @@ def _check_complete(path: Path) -> None:
     raise OSError(errno.EIO, "gmsh wrote the mesh file incompletely", str(path))
 
 
-def build_mesh(case: Case) -> Mesh:
+def build_mesh(case: Case, part: str = "fin") -> Mesh:
     """Build the mesh without touching the mesh cache (tests, benchmarks)."""
     import tempfile
 
     with tempfile.TemporaryDirectory() as d:
         p = Path(d) / "mesh.msh"
-        _build(case, p)
-        return read_msh(p, case.model)
+        _build(case, p, part)
+        return read_msh(p, case.model, part)
 
 
 @contextlib.contextmanager
@@ -186,8 +191,10 @@ def _gmsh_session():
                 signal.signal(sig, handler)
 
 
-def _build(case: Case, path: Path) -> None:
-    if case.model == "3d":
+def _build(case: Case, path: Path, part: str = "fin") -> None:
+    if case.model == "3d" and part == "pool":
+        from .plate.pool import build_model
+    elif case.model == "3d":
         from .plate.mesh import build_model
     else:
         build_model = _build_model
@@ -273,10 +280,12 @@ def _build_model(gmsh, case: Case, path: Path) -> None:
     gmsh.write(str(path))
 
 
-def read_msh(path: str | Path, model: str = "2d"):
+def read_msh(path: str | Path, model: str = "2d", part: str = "fin"):
     """Read a mesh written by `_build` (physical groups by name): a `Mesh`, or for a 3D case a
-    `plate.mesh.PlateMesh`."""
-    if model == "3d":
+    `plate.mesh.PlateMesh` (part "fin") or a `plate.pool.PoolMesh` (part "pool")."""
+    if model == "3d" and part == "pool":
+        from .plate.pool import read_model
+    elif model == "3d":
         from .plate.mesh import read_model
     else:
         read_model = _read_model

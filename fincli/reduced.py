@@ -188,8 +188,16 @@ class Basis:
     """The split basis diag(V_u, V_p) and the Gram matrices its reduced model is made of, grown
     one Krylov block at a time; `reduced(k)` gives the model of the first k blocks."""
 
-    def __init__(self, model: Model, out_rows: list[np.ndarray]):
+    def __init__(self, model: Model, out_rows: list[np.ndarray], quadratic: dict | None = None):
+        """out_rows: per field the rows of the linear outputs; quadratic (3D): outputs
+        p^T J^T diag(w) S_k u, {"J": (g, np), "w": (g,), "S": [(g, nu), ...]} (the pressure
+        jump and the plate's slopes at its quadrature points)."""
         self.model = model
+        self.quadratic = quadratic
+        if quadratic is not None:
+            g = quadratic["J"].shape[0]
+            self.JV = _Columns(g)                               # J V_p
+            self.SV = [_Columns(g) for _ in quadratic["S"]]     # S_k V_u
         s = model.sys
         self.nf = len(model.sizes)
         self.V = [_Columns(n) for n in model.sizes]
@@ -223,9 +231,14 @@ class Basis:
                 self.MV.add(s.M @ Y)
                 if m.water:
                     self.CtV.add(s.C.T @ Y)
+                if self.quadratic is not None:
+                    for S, SV in zip(self.quadratic["S"], self.SV):
+                        SV.add(S @ Y)
             else:
                 self.HV.add(s.H @ Y)
                 self.BV.add(s.B @ Y if m.absorbing else np.zeros_like(Y))
+                if self.quadratic is not None:
+                    self.JV.add(self.quadratic["J"] @ Y)
         for g in self.grams.values():
             g.update()
         self.blocks.append(tuple(V.m for V in self.V))
@@ -266,7 +279,11 @@ class Basis:
                 C = np.block([[Cuu, -A.T @ Br], [np.zeros((mp, mu)), Bq.T @ Br]])
             F = np.vstack([Fu - A.T @ Fp, Bq.T @ Fp])
         outs = [rows @ V.a[:, :c] for rows, V, c in zip(self.out_rows, self.V, cols)]
-        return Reduced(0.5 * (M + M.T), C, 0.5 * (K + K.T), F, la.block_diag(*outs), cols, self)
+        quad = []
+        if self.quadratic is not None:          # z_p^T Qk z_u
+            w, JV = self.quadratic["w"], self.JV.a[:, :cols[1]]
+            quad = [(JV * w[:, None]).T @ SV.a[:, :mu] for SV in self.SV]
+        return Reduced(0.5 * (M + M.T), C, 0.5 * (K + K.T), F, la.block_diag(*outs), cols, self, quad)
 
     def project_state(self, x: list, cols) -> np.ndarray:
         """z of the E-orthogonal projection of a full state x (per field) on the basis: exact
@@ -289,10 +306,12 @@ class Basis:
         the basis written out on all nodes (zero where a dof is fixed)."""
         s = self.model.sys
         mu, mp = cols
-        Vu = np.zeros((2 * len(s.u_nodes), mu))
-        Vu[s.u_free] = self.V[0].a[:, :mu]
         Vp = np.zeros((len(s.p_vertices), mp))
         Vp[s.p_free] = self.V[1].a[:, :mp]
+        if hasattr(s, "expand_rotation"):           # a plate: its mid-plane displacement
+            return s.expand_u((Z[:, :mu] @ self.V[0].a[:, :mu].T).T), Z[:, mu:] @ Vp.T
+        Vu = np.zeros((2 * len(s.u_nodes), mu))
+        Vu[s.u_free] = self.V[0].a[:, :mu]
         return (Z[:, :mu] @ Vu.T).reshape(len(Z), -1, 2), Z[:, mu:] @ Vp.T
 
 
@@ -307,6 +326,7 @@ class Reduced:
     L: np.ndarray
     cols: list
     basis: Basis
+    quad: list = None          # (mp, mu) matrices of the quadratic outputs z_p^T Q z_u
 
     @property
     def size(self) -> int:
@@ -434,7 +454,14 @@ class Condensed:
         return H[:, :d] @ self.Z_eta.T + H[:, d:] @ self.Z_rate.T + c.T @ self.Z_c.T
 
     def outputs(self, H: np.ndarray, c: np.ndarray) -> np.ndarray:
-        return self.coordinates(H, c) @ self.L.T
+        """The linear outputs L z, then the quadratic ones z_p^T Q z_u, per step."""
+        Z = self.coordinates(H, c)
+        Y = Z @ self.L.T
+        if not self.full.quad:
+            return Y
+        mu = self.full.cols[0]
+        Zu, Zp = Z[:, :mu], Z[:, mu:]
+        return np.column_stack([Y] + [np.einsum("ti,ij,tj->t", Zp, Q, Zu) for Q in self.full.quad])
 
 
 # ----------------------------------------------------------------------------- building and choosing
@@ -618,14 +645,14 @@ def choose(basis: Basis, krylov: Krylov, problem: Problem, tolerance: float, gro
 
 
 def build(model: Model, rows: list, groups: list[list[int]], problem: Problem, tolerance: float,
-          extra: list | None = None, status=None, max_blocks: int = MAX_BLOCKS):
+          extra: list | None = None, status=None, max_blocks: int = MAX_BLOCKS, quadratic: dict | None = None):
     """The reduced model of `model` for `problem`: a basis started on K_g^-1 B (and on the
     states `extra`, per field (n_f, k), such as an initial state that is no load response),
     grown until its outputs `rows` converge to `tolerance`. Returns (basis, krylov, choice)."""
     first = model.solve(model.loads)
     if extra is not None:
         first = [np.hstack([f, np.asarray(e, float).reshape(len(f), -1)]) for f, e in zip(first, extra)]
-    basis = Basis(model, rows)
+    basis = Basis(model, rows, quadratic)
     krylov = Krylov(model, first)
     basis.add(krylov.top(krylov.last))
     krylov.solves += model.loads[0].shape[1]
@@ -633,18 +660,69 @@ def build(model: Model, rows: list, groups: list[list[int]], problem: Problem, t
     return basis, krylov, ch
 
 
+def histories_3d(motion: Motion, times, Y, snap_u, snap_p, save_every: int, frequency: float):
+    """The 3D run's histories from its outputs Y = (tip x, y, R_y, M_z, M_x, R_x, R_z, M_y):
+    as the 2D ones (thrust = -R_x, lift = R_y, moment = M_z about the ankle's axis, the
+    pool-frame forces turned by theta, the tip), in N and N m, and the side force R_z, the
+    roll moment M_x and the yaw moment M_y that 3D adds."""
+    from .dynamic import cycle_summary
+
+    Ry, Mz, Mx, Rx, Rz, My = Y[:, 2:].T
+    theta = motion.theta(times)
+    out = {"time": times, "pitch": theta, "heave": motion.heave(times), "thrust": -Rx, "lift": Ry, "moment": Mz,
+           "force_x_pool": np.cos(theta) * Rx - np.sin(theta) * Ry,
+           "force_y_pool": np.sin(theta) * Rx + np.cos(theta) * Ry,
+           "side_force": Rz, "roll_moment": Mx, "yaw_moment": My, "tip_displacement": Y[:, :2],
+           "snap_time": times[::save_every], "snap_u": snap_u, "snap_p": snap_p,
+           "units": {"thrust": "N", "lift": "N", "moment": "N m", "force_x_pool": "N", "force_y_pool": "N",
+                     "side_force": "N", "roll_moment": "N m", "yaw_moment": "N m"}}
+    summary = cycle_summary(times, {"thrust": out["thrust"], "lift": out["lift"], "moment": out["moment"]}, frequency)
+    return out, summary
+
+
 # ----------------------------------------------------------------------------- the case's run
 
 def output_rows(sys_: System) -> tuple[list[np.ndarray], list[list[int]]]:
     """Per field, the rows of the kept outputs: (R_x, R_y, M_z) on the pressure, the tip (x, y)
-    on the displacement; and the groups of series in the same units."""
+    on the displacement; and the groups of series in the same units. A 3D system's force rows
+    are (R_y, M_z, M_x) (`output_spec` adds its second-order outputs)."""
     ix, iy = sys_.tip_dofs()
     tip = np.zeros((2, sys_.n_u))
     tip[0, ix] = tip[1, iy] = 1.0
     if not sys_.has_water:
         return [tip], [[0, 1]]
-    # Output order of Reduced.L: the u rows (tip x, y), then the p rows (R_x, R_y, M_z).
+    # Output order of Reduced.L: the u rows (tip x, y), then the p rows.
+    if getattr(sys_, "slope", None) is not None:
+        return [tip, sys_.force_rows], [[0, 1], [2], [3, 4]]
     return [tip, sys_.force_rows], [[0, 1], [2, 3], [4]]
+
+
+def output_spec(sys_: System):
+    """(rows, groups, quadratic) of the outputs a run keeps. In 3D, after the tip and the
+    linear (R_y, M_z, M_x), the second-order R_x = int [p] w,x dA, R_z = int [p] w,z dA and
+    M_y = int [p] (Z w,x - X w,z) dA (the pressure jump on the deflected plate's slope: a
+    plate of no thickness has no edge faces, and these are its thrust, side force and yaw);
+    the forces share a group, as do the moments."""
+    rows, groups = output_rows(sys_)
+    sl = getattr(sys_, "slope", None)
+    if sl is None:
+        return rows, groups, None
+    import scipy.sparse as sp
+
+    from .plate.system import DOF, W
+
+    def slope_matrix(dN, nodes, weight=None):
+        g = np.repeat(np.arange(len(dN)), dN.shape[1])
+        vals = (dN if weight is None else dN * weight[:, None]).ravel()
+        S = sp.csr_matrix((vals, (g, DOF * nodes.ravel() + W)), shape=(len(dN), DOF * len(sys_.mesh.points)))
+        return S[:, sys_.u_free].tocsr()
+
+    (dNx, nodes), (dNz, _) = sl["dwdx"], sl["dwdz"]
+    Sx, Sz = slope_matrix(dNx, nodes), slope_matrix(dNz, nodes)
+    Sy = (slope_matrix(dNx, nodes, sl["Z"]) - slope_matrix(dNz, nodes, sl["X"])).tocsr()
+    quad = {"J": sl["jump"], "w": sl["weights"], "S": [Sx, Sz, Sy]}
+    # Output order: tip x, y | R_y | M_z, M_x | R_x, R_z | M_y
+    return rows, [[0, 1], [2, 5, 6], [3, 4, 7]], quad
 
 
 def run(sys_: System, duration: float | None = None, time_step: float | None = None,
@@ -673,8 +751,8 @@ def run(sys_: System, duration: float | None = None, time_step: float | None = N
     problem = Problem.of(motion.load_coefficients, motion.load_coefficient_rates, dt, n_steps, par, start)
     t1 = time.perf_counter()
     model = Model(sys_, d.damping_mass, d.damping_stiffness)
-    rows, groups = output_rows(sys_)
-    basis, krylov, ch = build(model, rows, groups, problem, tolerance, status=status)
+    rows, groups, quad = output_spec(sys_)
+    basis, krylov, ch = build(model, rows, groups, problem, tolerance, status=status, quadratic=quad)
     tm["basis and choice"] = time.perf_counter() - t1
 
     t2 = time.perf_counter()
@@ -683,10 +761,13 @@ def run(sys_: System, duration: float | None = None, time_step: float | None = N
     tm["per_step"] = tm["stepping"] / max(n_steps, 1)
 
     t3 = time.perf_counter()
-    tip, forces = Y[:, :2], Y[:, 2:]
     every = slice(None, None, d.save_every)
     snap_u, snap_p = basis.nodal(cm.coordinates(H[every], problem.c[:, every]), ch.model.cols)
-    out, summary = histories(motion, times, forces, tip, snap_u, snap_p, d.save_every, d.kinematics.frequency)
+    if quad is None:
+        out, summary = histories(motion, times, Y[:, 2:], Y[:, :2], snap_u, snap_p, d.save_every,
+                                 d.kinematics.frequency)
+    else:
+        out, summary = histories_3d(motion, times, Y, snap_u, snap_p, d.save_every, d.kinematics.frequency)
     tm["outputs"] = time.perf_counter() - t3
     info = {"solver": "reduced", "basis_size": ch.model.size, "error_estimate": ch.estimate,
             "tolerance": tolerance, "blocks": ch.blocks, "resolved_modes": cm.size,

@@ -230,7 +230,7 @@ class ResultWriter:
         g.attrs["config"] = self.case.resolved_yaml()
         units = {"time": "s", "pitch": "rad", "heave": "m", "thrust": "N/m", "lift": "N/m",
                  "moment": "N m/m", "force_x_pool": "N/m", "force_y_pool": "N/m",
-                 "tip_displacement": "m"}
+                 "tip_displacement": "m", **out.get("units", {})}     # a 3D run: N and N m
         for k, u in units.items():
             _dataset(g, k, out[k], u, True)
         s = g.create_group("snapshots")
@@ -311,8 +311,10 @@ def describe(path: str | Path) -> str:
             lines.append(f"  dynamic: {len(t) - 1} steps to {t[-1]:.4g} s, {g.attrs.get('scheme', '?')}, "
                          f"start {g.attrs.get('start', '?')}, {len(g['snapshots/time'])} snapshots")
             lines.append(f"    {solver_description(g.attrs)}")
-            for q, u in (("thrust", "N/m"), ("lift", "N/m"), ("moment", "N m/m")):
-                y = g[q][()]
+            for q in ("thrust", "lift", "moment", "side_force", "roll_moment", "yaw_moment"):
+                if q not in g:
+                    continue
+                y, u = g[q][()], g[q].attrs["units"]
                 lines.append(f"    {q:<7} mean {y.mean():>10.4g}  peak {y[np.argmax(np.abs(y))]:>10.4g}  "
                              f"rms {np.sqrt(np.mean(y ** 2)):>10.4g} {u}")
     return "\n".join(lines)

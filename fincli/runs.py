@@ -38,9 +38,13 @@ def prepare(case: Case, mesh_dir: str | Path = "meshes", water: bool = True) -> 
     mesh, reused = get_mesh(case, mesh_dir)
     t1 = time.perf_counter()
     if case.model == "3d":
-        from .plate.system import assemble as assemble_plate
+        from .plate.system import add_water, assemble as assemble_plate
 
         sys_ = assemble_plate(case, mesh)
+        if water:
+            pool, _ = get_mesh(case, mesh_dir, part="pool")
+            t1 = time.perf_counter()
+            add_water(sys_, pool)
     else:
         sys_ = assemble(case, mesh, water=water)
     t2 = time.perf_counter()
@@ -60,7 +64,7 @@ def _load_or_store_ordering(sys_: System, path: Path, key: str) -> None:
                 return
     except (OSError, KeyError, ValueError):
         pass
-    perm = sys_.order("coupled")
+    perm = sys_.cached_order()
     buf = io.BytesIO()
     np.savez(buf, tag=np.array(tag), coupled=perm)
     try:
@@ -124,8 +128,9 @@ def run_dynamic(case: Case, output: str | Path, mesh_dir: str | Path = "meshes",
     a closed pool (no free side) has no reduced model and is solved on the full one."""
     say = status or (lambda msg: None)
     warn = warn or (lambda msg: None)
-    if case.model == "3d":
-        raise ConfigError(case.source, "model", "fin dynamic of a 3D fin needs the 3D pool, which is not built yet")
+    if case.model == "3d" and case.dynamic.solver == "full":
+        raise ConfigError(case.source, "dynamic.solver", "a 3D fin's dynamics run on the reduced solver "
+                                                          "(the full one is for 2D cases)")
     files.check_writable(output)
     say("meshing and assembling")
     prep = prepared or prepare(case, mesh_dir, water=True)

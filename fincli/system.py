@@ -101,6 +101,10 @@ class System:
         link = self.patterns["link"]
         return sp.bmat([[fin, link], [link.T, self.patterns["water"].graph()]], format="csr")
 
+    def cached_order(self) -> np.ndarray:
+        """The ordering `runs.prepare` stores beside the mesh (the others are restricted from it)."""
+        return self.order("coupled")
+
     def order(self, which: str) -> np.ndarray:
         """Fill-reducing dof permutation for "coupled" ([u; p] dofs), "u" or "p" matrices:
         one nested dissection of the node graph, restricted to each block (cached)."""

@@ -206,8 +206,9 @@ def test_3d_config_errors():
             "fin.layers[0].length", "beyond the planform"),
            ("model: 3d\nfin:\n  planform: {outline: [[0, -1], [0, 1], [1, 1], [1, -1]]}\n  layers:\n    - {length: 0.5}\n",
             "fin.layers[0].length", "whole planform"),
+           ("fin:\n  layers:\n    - {length: 0.8}\npool: {width: 2.0}\n", "pool.width", "model: 3d"),
            ("model: 3d\nfin:\n  planform: {outline: [[0, -1], [0, 1], [1, 1], [1, -1]]}\n  layers:\n    - {length: 1}\n"
-            "modal: {media: [water]}\n", "modal.media", "vacuum")]
+            "pool: {width: 1.5}\n", "pool.width", "narrower than the planform")]
     from fincli.config import ConfigError
 
     for text, key, words in bad:

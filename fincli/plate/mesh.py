@@ -120,18 +120,19 @@ def build_model(gmsh, case: Case, path: Path) -> None:
         gmsh.model.addPhysicalGroup(2, [t for (_, t), c in zip(kept, covers) if c == r], name=f"region{i}:"
                                     + "-".join(str(k) for k in r))
     outer = {abs(t) for _, t in gmsh.model.getBoundary(kept, combined=True, oriented=False)}
-    tol = 1e-9 * max(1.0, length)
+    tol = 1e-6 * max(1.0, length)         # OCC pads bounding boxes by ~1e-7 m
     root, tip = [], []
     for c in sorted(outer):
         xmin, _, _, xmax, _, _ = gmsh.model.getBoundingBox(1, c)
-        if abs(xmin) < 1e-6 * length and abs(xmax) < 1e-6 * length:
+        if abs(xmin) < tol and abs(xmax) < tol:
             root.append(c)
-        if abs(xmin - length) < 1e-6 * length + tol and abs(xmax - length) < 1e-6 * length + tol:
+        if abs(xmin - length) < tol and abs(xmax - length) < tol:
             tip.append(c)
     if not root:
         raise ValueError("the planform has no root edge on x = 0")
     gmsh.model.addPhysicalGroup(1, root, name="root")
-    gmsh.model.addPhysicalGroup(1, tip, name="tip")
+    if tip:
+        gmsh.model.addPhysicalGroup(1, tip, name="tip")
     gmsh.model.addPhysicalGroup(1, sorted(outer), name="boundary")
     h = case.mesh.fin_size
     gmsh.option.setNumber("Mesh.MeshSizeMin", h)
@@ -142,7 +143,16 @@ def build_model(gmsh, case: Case, path: Path) -> None:
     gmsh.option.setNumber("Mesh.RecombineAll", 1)
     gmsh.option.setNumber("Mesh.RecombinationAlgorithm", 3)  # Blossom, full quad
     gmsh.option.setNumber("Mesh.RandomSeed", 1)
-    gmsh.model.mesh.generate(2)
+    try:
+        gmsh.model.mesh.generate(2)
+    except Exception:  # noqa: BLE001 -- full-quad Blossom wants an even count of boundary edges
+        # Quad-dominant at twice the size, then every element split into quadrilaterals.
+        gmsh.model.mesh.clear()
+        gmsh.option.setNumber("Mesh.MeshSizeMin", 2 * h)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", 2 * h)
+        gmsh.option.setNumber("Mesh.RecombinationAlgorithm", 1)
+        gmsh.option.setNumber("Mesh.SubdivisionAlgorithm", 1)
+        gmsh.model.mesh.generate(2)
     gmsh.option.setNumber("Mesh.SaveAll", 0)
     gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
     gmsh.write(str(path))
@@ -170,6 +180,9 @@ def read_model(gmsh, path) -> PlateMesh:
                 region.append(np.full(len(q), i))
     edges = {}
     for name in ("root", "tip", "boundary"):
+        if name not in groups:               # a planform with a pointed tip has no tip edge
+            edges[name] = np.zeros((0, 2), np.int64)
+            continue
         d, g = groups[name]
         segs = []
         for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):

@@ -55,7 +55,17 @@ class PlateSystem:
     _orders: dict = field(default_factory=dict, repr=False)
     _factors: dict = field(default_factory=dict, repr=False)
     has_water: bool = False
-    B = None                   # no absorbing sides (no water)
+    B: sp.csr_matrix | None = None        # absorbing pool faces (water only)
+    # With water (`add_water`): the pool, its matrices on the free pressure dofs, the coupling.
+    water: object = field(default=None, repr=False)
+    H: sp.csr_matrix | None = None
+    Q: sp.csr_matrix | None = None
+    C: sp.csr_matrix | None = None
+    p_free: np.ndarray | None = None
+    fs_basis: np.ndarray | None = None    # (4, nu) the frame's fields on the plate
+    fp_basis: np.ndarray | None = None    # (4, np) and on the water
+    force_rows: np.ndarray | None = None  # (3, np): lift R_y, pitch M_z, roll M_x
+    slope: dict = field(default=None, repr=False)   # second-order outputs: jump, slopes at the plate points
 
     @property
     def u_free(self) -> np.ndarray:
@@ -67,7 +77,28 @@ class PlateSystem:
 
     @property
     def n_p(self) -> int:
-        return 0
+        return 0 if self.p_free is None else len(self.p_free)
+
+    @property
+    def p_vertices(self) -> np.ndarray:
+        return np.arange(len(self.water.points))
+
+    def expand_p(self, p: np.ndarray) -> np.ndarray:
+        """Reduced pressure(s) (np,) or (np, k) -> on every water node (npn,) or (k, npn)."""
+        p = np.asarray(p)
+        npn = len(self.water.points)
+        if p.ndim == 1:
+            out = np.zeros(npn, p.dtype)
+            out[self.p_free] = p
+            return out
+        out = np.zeros((p.shape[1], npn), p.dtype)
+        out[:, self.p_free] = p.T
+        return out
+
+    def tip_dofs(self) -> tuple[int, int]:
+        """Reduced indices of the tip's (u_x, w)."""
+        pos = np.searchsorted(self.u_free, [DOF * self.tip + UX, DOF * self.tip + W])
+        return int(pos[0]), int(pos[1])
 
     @property
     def u_nodes(self) -> np.ndarray:
@@ -99,19 +130,31 @@ class PlateSystem:
     def node_graph(self) -> sp.csr_matrix:
         return self.patterns["fin"].graph()
 
-    def set_order(self, perm: np.ndarray) -> None:
-        self._orders = {"coupled": perm, "u": perm}
+    def cached_order(self) -> np.ndarray:
+        """The ordering `runs.prepare` stores beside the mesh: the plate's (the water's is made
+        each run, the coupled one is left to SuperLU)."""
+        return self.order("u")
 
-    def order(self, which: str) -> np.ndarray:
-        """A nested-dissection ordering of the free dofs (from the node graph)."""
-        if not self._orders:
+    def set_order(self, perm: np.ndarray) -> None:
+        """A stored ordering of the plate's free dofs (`runs.prepare` keeps it with the mesh)."""
+        self._orders["u"] = perm
+
+    def order(self, which: str) -> np.ndarray | None:
+        """Nested-dissection orderings: of the plate's free dofs ("u", also "coupled" without
+        water) and of the water's ("p"); with water "coupled" is None (SuperLU's own)."""
+        if "u" not in self._orders:
             node_of_dof = np.repeat(np.arange(len(self.mesh.points)), DOF)[self.u_free]
-            self.set_order(ordering.nested_dissection(self.node_graph(), node_of_dof))
+            self._orders["u"] = ordering.nested_dissection(self.node_graph(), node_of_dof)
+        if which == "p" and "p" not in self._orders:
+            self._orders["p"] = ordering.nested_dissection(self.patterns["water"].graph(), np.arange(self.n_p))
+        if which == "coupled":
+            return None if self.has_water else self._orders["u"]
         return self._orders[which]
 
     def factor(self, name: str) -> ordering.LU:
         if name not in self._factors:
-            self._factors[name] = ordering.LU(getattr(self, name), self.order("u"), scaled=True)
+            block = "u" if name in ("K", "M") else "p"
+            self._factors[name] = ordering.LU(getattr(self, name), self.order(block), scaled=block == "u")
         return self._factors[name]
 
     def drop_factors(self) -> None:
@@ -120,15 +163,30 @@ class PlateSystem:
     def mesh_arrays(self) -> dict:
         """What /mesh holds for a plate: name -> (array, units, description)."""
         m = self.mesh
-        return {
+        out = {
             "fin_nodes": (self.u_nodes, "m", "plate nodes in the mid-plane y = 0 (x along the fin, z across)"),
             "fin_elements": (m.quads, "1", "MITC4 quadrilaterals"),
             "fin_element_region": (m.region, "1", "laminate region of each element (attribute regions)"),
         }
+        if self.has_water:
+            w = self.water
+            out.update({
+                "water_points": (w.points, "m", "pressure nodes in the pool (x, y, z), the plate's doubled"),
+                "water_tets": (w.tets, "1", "P1 tetrahedra on /mesh/water_points"),
+                "plate_plus": (w.plus, "1", "the water's triangles on the plate's upper face"),
+                "plate_minus": (w.minus, "1", "the same triangles on its lower face"),
+            })
+        return out
 
     def mesh_attrs(self) -> dict:
-        return {"model": "3d", "tip_node": self.tip,
-                "regions": [",".join(str(k + 1) for k in r) for r in self.mesh.regions]}
+        out = {"model": "3d", "tip_node": self.tip,
+               "regions": [",".join(str(k + 1) for k in r) for r in self.mesh.regions]}
+        if self.has_water:
+            from .pool import placement
+
+            out["placement"] = np.asarray(placement(self.case))
+            out["pivot"] = np.asarray(self.case.fin.pivot)
+        return out
 
 
 def assemble(case: Case, mesh: PlateMesh, fixed: np.ndarray | None = None) -> PlateSystem:
@@ -157,6 +215,8 @@ def assemble(case: Case, mesh: PlateMesh, fixed: np.ndarray | None = None) -> Pl
     K = K_full[free][:, free].tocsr()
     M = M_full[free][:, free].tocsr()
     tip_nodes = np.unique(mesh.edges["tip"])
+    if len(tip_nodes) == 0:                  # a pointed tip: the outline's farthest nodes
+        tip_nodes = np.flatnonzero(pts[:, 0] > pts[:, 0].max() - 1e-9 * max(1.0, pts[:, 0].max()))
     zc = pts[tip_nodes, 1].mean()
     tip = int(tip_nodes[np.argmin(np.abs(pts[tip_nodes, 1] - zc))])
     s = PlateSystem(case, mesh, lams, fixed, K, M, K_full, M_full, tip)
@@ -244,3 +304,70 @@ def solve_static(sys_: PlateSystem, tip_force=(0.0, -10.0), pressure: float = 0.
     return StaticResult(disp, disp[sys_.tip].copy(), rot[sys_.tip].copy(), root_reaction(sys_, r), work, energy,
                         {"tip_force": list(map(float, tip_force)), "tip_moment": float(tip_moment),
                          "pressure": float(pressure), "gravity": bool(gravity)}, STATIC_UNITS, rot)
+
+
+# ----------------------------------------------------------------------------- in the pool
+
+def frame_loads(sys_: PlateSystem, y_o: float) -> np.ndarray:
+    """f_s = int rho F . u of the four frame fields on every plate dof, (4, nn * 5). Through the
+    thickness (y = y_p + zeta, Y = y - y_O = Yp + zeta) with the stack's I0, I1, I2:
+        u_x: I0 F_x(0) + I1 dF_x/dY,   beta_x: I1 F_x(0) + I2 dF_x/dY,   w: I0 F_y(0) + I1 dF_y/dY
+    for ex = (1, 0), ey = (0, 1), rot = (Y, -X), rad = (X, Y)."""
+    from .pool import placement, plate_points
+
+    xr, yp, _ = placement(sys_.case)
+    xz, wd, nodes, N, _, _ = plate_points(sys_)
+    I = np.array([lam.inertia for lam in sys_.laminates])[np.repeat(sys_.mesh.region, len(wd) // len(sys_.mesh.quads))]
+    I0, I1, I2 = I[:, 0], I[:, 1], I[:, 2]
+    X = xr + xz[:, 0] - sys_.case.fin.pivot[0]
+    Yp = yp - y_o
+    one, zero = np.ones_like(X), np.zeros_like(X)
+    coef = {  # field: (u_x, beta_x, w) per unit area
+        0: (I0 * one, I1 * one, zero),
+        1: (zero, zero, I0 * one),
+        2: (I0 * Yp + I1, I1 * Yp + I2, -I0 * X),
+        3: (I0 * X, I1 * X, I0 * Yp + I1),
+    }
+    nn = len(sys_.mesh.points)
+    out = np.zeros((4, nn, DOF))
+    for f, (cu, cb, cw) in coef.items():
+        for comp, c in ((UX, cu), (BX, cb), (W, cw)):
+            np.add.at(out[f, :, comp], nodes, (wd * c)[:, None] * N)
+    return out.reshape(4, -1)
+
+
+def add_water(sys_: PlateSystem, pool_mesh) -> PlateSystem:
+    """Put the plate in its pool: the cracked water, H, Q, B, the coupling C = int N_w (psi+ -
+    psi-) dA, the frame loads, and the force rows (lift, pitch and roll moments about the ankle,
+    linear in the pressure jump)."""
+    from .pool import crack, jump_operator, placement, plate_points, water_matrices
+
+    case = sys_.case
+    w = crack(pool_mesh, case)
+    H, Q, B, p_free, fp, pattern = water_matrices(case, w)
+    xz, wd, nodes, N, dNx, dNz = plate_points(sys_)
+    J = jump_operator(sys_, w, xz)[:, p_free]                        # (g, np)
+    nn = len(sys_.mesh.points)
+    rows = np.repeat(np.arange(len(xz)), 4)
+    Sw = sp.csr_matrix((N.ravel(), (rows, nodes.ravel())), shape=(len(xz), nn))   # w at the points
+    Cw = (Sw.T @ sp.diags(wd) @ J).tocsr()                           # (nn, np) on the w dofs
+    C_full = sp.kron(Cw, sp.csr_matrix(([1.0], ([W], [0])), shape=(DOF, 1)), format="csr")   # row 5 i + w
+    xr, yp, zc = placement(case)
+    xo, yo = case.fin.pivot
+    root = np.unique(sys_.mesh.edges["root"])
+    zo = zc + sys_.mesh.points[root, 1].mean()
+    X = xr + xz[:, 0] - xo
+    Z = zc + xz[:, 1] - zo
+    jw = J.T @ wd                                                    # int [p] dA as a row
+    force_rows = np.stack([-jw, -(J.T @ (wd * X)), J.T @ (wd * Z)])   # R_y, M_z, M_x
+    free = sys_.u_free
+    sys_.water, sys_.H, sys_.Q, sys_.B, sys_.p_free = w, H, Q, B, p_free
+    sys_.C = C_full[free].tocsr()
+    sys_.C_full = C_full
+    sys_.fp_basis = fp
+    sys_.fs_basis = frame_loads(sys_, yo)[:, free]
+    sys_.force_rows = force_rows
+    sys_.has_water = True
+    sys_.patterns["water"] = pattern
+    sys_.slope = {"jump": J, "weights": wd, "dwdx": (dNx, nodes), "dwdz": (dNz, nodes), "X": X, "Z": Z}
+    return sys_

@@ -1,0 +1,321 @@
+"""The 3D pool: a box of water around the plate, P1 pressure on tetrahedra, the pressure doubled
+across the plate, and the plate's coupling to it (paper eqs. 1-9 in 3D).
+
+    Q p'' + H p - C^T u'' = f_p,   H = int grad psi . grad psi / rho0,  Q = int psi psi / (rho0 c0^2)
+    M u'' + K u + C p = f_s,       C = int_plate N_w (psi+ - psi-) dA   (the jump p+ - p- on w)
+
+Geometry: the box [0, L] x [0, H] x [0, W] (x along the fin, y up, z across), the plate in the
+plane y = y_p of its root stack's mid-plane, its root edge at x = x_r, centred in z; faces top
+(y = H), bottom, left (x = 0), right, front (z = 0), back (z = W), each free, rigid or absorbing.
+gmsh (OCC) fragments the box with the planform so that the plate is a surface inside the water,
+and meshes tetrahedra of the plate's element size near it, growing to far_size over grading.
+
+The crack: the plate is wetted on both faces, so the pressure jumps across it. Every pressure
+node on the plate's interior is doubled, the copy taken by the tetrahedra below the plate (their
+centres lie below y_p). The plate's outline is not doubled: the jump vanishes at its free edges,
+as thin-plate potential flow wants, and the root edge is treated like them (water flows round
+the root as round the 2D fin's root face; the foot pocket is not modelled). An outline node that
+lies on a pool wall (a fin spanning the pool, the 2D limit) is doubled too: there the wall, not
+the flow round the edge, closes the plate.
+
+The coupling is integrated on the plate's own quadrilaterals (3 x 3 Gauss points), each point
+located in the water's triangles on the plate, whose P1 functions are evaluated there: the two
+meshes of the planform need not match.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..config import Case
+from ..fem import assembly as asm
+from . import element as el
+
+FACES = ("top", "bottom", "left", "right", "front", "back")
+MESH_FORMAT = 1
+EDGE_REFINE = 8.0        # the water's elements at the plate's outline: fin_size / EDGE_REFINE ...
+EDGE_SLOPE = 0.3         # ... growing by EDGE_SLOPE per unit distance from it, up to fin_size
+
+
+def _perimeter(case: Case) -> float:
+    pts = np.asarray(case.fin.planform.outline, float)
+    return float(np.linalg.norm(pts - np.roll(pts, -1, axis=0), axis=1).sum())
+
+
+@dataclass
+class PoolMesh:
+    """points (n, 3) [m]; tets (ne, 4); faces: side -> (k, 3) triangles of the box; plate (k, 3)
+    the water's triangles on the plate; outline (k, 2) the plate's edges (before the crack)."""
+
+    points: np.ndarray
+    tets: np.ndarray
+    faces: dict
+    plate: np.ndarray
+    outline: np.ndarray
+
+    def summary(self) -> dict:
+        return {"nodes": len(self.points), "tetrahedra": len(self.tets), "plate triangles": len(self.plate)}
+
+
+def placement(case: Case) -> tuple[float, float, float]:
+    """(x_r, y_p, z_c): the plate's root edge, its plane and the centre of its span."""
+    zs = [z for _, z in case.fin.planform.outline]
+    z_c = case.pool.width / 2 - (max(zs) + min(zs)) / 2
+    return case.fin.root[0], case.fin.root[1] + case.fin.height / 2, z_c
+
+
+def key_data(case: Case) -> dict:
+    p = case.pool
+    return {"format": MESH_FORMAT, "edge": EDGE_REFINE, "pool": [p.length, p.depth, p.width],
+            "placement": list(placement(case)),
+            "planform": [list(pt) for pt in case.fin.planform.outline],
+            "sizes": [case.mesh.fin_size, case.mesh.far_size, case.mesh.grading]}
+
+
+def build_model(gmsh, case: Case, path: Path) -> None:
+    gmsh.model.add(f"{case.name}-pool")
+    occ = gmsh.model.occ
+    L, H, W = case.pool.length, case.pool.depth, case.pool.width
+    xr, yp, zc = placement(case)
+    box = occ.addBox(0, 0, 0, L, H, W)
+    pts = [occ.addPoint(xr + x, yp, zc + z) for x, z in case.fin.planform.outline]
+    lines = [occ.addLine(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
+    plate = occ.addPlaneSurface([occ.addCurveLoop(lines)])
+    _, out = occ.fragment([(3, box)], [(2, plate)])
+    occ.synchronize()
+    vols = [t for d, t in gmsh.model.getEntities(3)]
+    plates = [t for d, t in out[1] if d == 2]
+    gmsh.model.addPhysicalGroup(3, vols, name="water")
+    gmsh.model.addPhysicalGroup(2, plates, name="plate")
+    outline = {abs(t) for _, t in gmsh.model.getBoundary([(2, t) for t in plates], combined=True, oriented=False)}
+    gmsh.model.addPhysicalGroup(1, sorted(outline), name="outline")
+    tol = 1e-6 * max(L, H, W)
+    faces = {s: [] for s in FACES}
+    for _, t in gmsh.model.getEntities(2):
+        if t in plates:
+            continue
+        x0, y0, z0, x1, y1, z1 = gmsh.model.getBoundingBox(2, t)
+        for side, ok in (("bottom", y1 < tol), ("top", y0 > H - tol), ("left", x1 < tol), ("right", x0 > L - tol),
+                         ("front", z1 < tol), ("back", z0 > W - tol)):
+            if ok:
+                faces[side].append(t)
+    for s in FACES:
+        gmsh.model.addPhysicalGroup(2, faces[s], name=s)
+    ms = case.mesh
+    fld = gmsh.model.mesh.field
+
+    def graded(dist_field, size, grow_over, to=None):
+        """size at the field's zero, growing linearly to `to` (far_size) at `grow_over`; a field
+        with a `to` of its own acts only within `grow_over` (StopAtDistMax)."""
+        thr = fld.add("Threshold")
+        fld.setNumber(thr, "InField", dist_field)
+        fld.setNumber(thr, "SizeMin", size)
+        fld.setNumber(thr, "SizeMax", ms.far_size if to is None else to)
+        fld.setNumber(thr, "DistMin", 0.0)
+        fld.setNumber(thr, "DistMax", grow_over)
+        if to is not None:
+            fld.setNumber(thr, "StopAtDistMax", 1)
+        return thr
+
+    dist = fld.add("Distance")
+    fld.setNumbers(dist, "SurfacesList", plates)
+    # At the plate's free edges the jump falls to zero as sqrt(distance), where P1 falls
+    # linearly over the last element: an element of size h there loses the plate a strip of
+    # ~h/2 (a disk's added mass 18 % low at h = a/8). Elements of EDGE_REFINE smaller there.
+    edge = fld.add("Distance")
+    fld.setNumbers(edge, "CurvesList", sorted(outline))
+    fld.setNumber(edge, "Sampling", int(min(20000, max(50, 4 * EDGE_REFINE * _perimeter(case) / ms.fin_size))))
+    mn = fld.add("Min")
+    fld.setNumbers(mn, "FieldsList", [graded(dist, ms.fin_size, ms.grading),
+                                      graded(edge, ms.fin_size / EDGE_REFINE,
+                                             ms.fin_size * (1 - 1 / EDGE_REFINE) / EDGE_SLOPE, ms.fin_size)])
+    fld.setAsBackgroundMesh(mn)
+    for opt in ("MeshSizeExtendFromBoundary", "MeshSizeFromPoints", "MeshSizeFromCurvature"):
+        gmsh.option.setNumber(f"Mesh.{opt}", 0)
+    gmsh.option.setNumber("Mesh.Algorithm", 6)
+    gmsh.option.setNumber("Mesh.Algorithm3D", 1)
+    gmsh.option.setNumber("Mesh.RandomSeed", 1)
+    gmsh.model.mesh.generate(3)
+    gmsh.option.setNumber("Mesh.SaveAll", 0)
+    gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
+    gmsh.write(str(path))
+
+
+def read_model(gmsh, path) -> PoolMesh:
+    from ..geometry import MeshError
+
+    gmsh.open(str(path))
+    tags, xyz, _ = gmsh.model.mesh.getNodes()
+    order = np.argsort(tags)
+    tags, points = tags[order], xyz.reshape(-1, 3)[order].copy()
+    groups = {gmsh.model.getPhysicalName(d, t): (d, t) for d, t in gmsh.model.getPhysicalGroups()}
+
+    def cells(name, dim, etype, n):
+        d, g = groups[name]
+        out = []
+        for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):
+            for et, en in zip(*gmsh.model.mesh.getElements(dim, ent)[::2]):
+                if et != etype:
+                    raise MeshError(f"{path}: unexpected element type {et} in {name}")
+                out.append(np.searchsorted(tags, en).reshape(-1, n))
+        return np.concatenate(out) if out else np.zeros((0, n), np.int64)
+
+    tets = cells("water", 3, 4, 4)
+    faces = {s: cells(s, 2, 2, 3) for s in FACES}
+    plate = cells("plate", 2, 2, 3)
+    outline = cells("outline", 1, 1, 2)
+    from ..geometry import compact
+
+    points, tets, rest = compact(points, tets, {**faces, "plate": plate, "outline": outline})
+    plate, outline = rest.pop("plate"), rest.pop("outline")
+    p = points[tets]
+    vol6 = np.einsum("ij,ij->i", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), p[:, 3] - p[:, 0])
+    flip = vol6 < 0
+    tets[flip] = tets[flip][:, [0, 2, 1, 3]]
+    return PoolMesh(points, tets, rest, plate, outline)
+
+
+# ----------------------------------------------------------------------------- the crack
+
+@dataclass
+class Water:
+    """The cracked pool: pressure nodes (the mesh's and the copies), tetrahedra and faces in
+    them, the plate's triangles from above (plus) and from below (minus)."""
+
+    points: np.ndarray          # (npn, 3), copies at their originals' places
+    tets: np.ndarray
+    faces: dict
+    plus: np.ndarray            # (k, 3) the plate's triangles, upper face
+    minus: np.ndarray           # (k, 3) the same, lower face (copies where doubled)
+    doubled: np.ndarray         # original node of each copy
+    y_p: float
+
+
+def crack(pm: PoolMesh, case: Case) -> Water:
+    """Double the pressure nodes of the plate's interior (and of its outline where it meets a
+    wall); tetrahedra and faces below the plate take the copies."""
+    _, y_p, _ = placement(case)
+    L, H, W = case.pool.length, case.pool.depth, case.pool.width
+    n = len(pm.points)
+    on_plate = np.unique(pm.plate)
+    edge = np.unique(pm.outline)
+    q = pm.points[edge]
+    tol = 1e-6 * max(L, H, W)
+    at_wall = (q[:, 0] < tol) | (q[:, 0] > L - tol) | (q[:, 2] < tol) | (q[:, 2] > W - tol)
+    free_edge = edge[~at_wall]
+    double = np.setdiff1d(on_plate, free_edge)
+    copy = -np.ones(n, np.int64)
+    copy[double] = n + np.arange(len(double))
+
+    def below(cells):
+        c = pm.points[cells].mean(axis=1)
+        return c[:, 1] < y_p
+
+    def renumber(cells):
+        out = cells.copy()
+        sel = below(cells)[:, None] & (copy[cells] >= 0)
+        out[sel] = copy[cells][sel]
+        return out
+
+    points = np.concatenate([pm.points, pm.points[double]])
+    minus = np.where(copy[pm.plate] >= 0, copy[pm.plate], pm.plate)
+    return Water(points, renumber(pm.tets), {s: renumber(f) for s, f in pm.faces.items()}, pm.plate, minus,
+                 double, y_p)
+
+
+# ----------------------------------------------------------------------------- water matrices
+
+def tet_gradients(points, tets):
+    """P1 gradients (ne, 4, 3) and volumes (ne,)."""
+    p = points[tets]
+    J = np.stack([p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]], axis=1)   # rows: edges
+    inv = np.linalg.inv(J)                                   # grad lambda_k = inv[:, :, k-1]
+    g = np.empty((len(tets), 4, 3))
+    g[:, 1:] = np.transpose(inv, (0, 2, 1))
+    g[:, 0] = -g[:, 1:].sum(axis=1)
+    return g, np.abs(np.linalg.det(J)) / 6.0
+
+
+def face_mass(points, tris, coef, dof_map):
+    """int coef phi psi dA over triangles: area / 12 (1 + delta)."""
+    p = points[tris]
+    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    Me = coef * area[:, None, None] * ((np.ones((3, 3)) + np.eye(3)) / 12.0)[None]
+    return asm._scatter(Me, tris, tris, (len(points), len(points)), dof_map, dof_map)
+
+
+def water_matrices(case: Case, w: Water):
+    """H, Q, the absorbing faces' B (or None), the free pressure dofs and the frame loads
+    f_p = int F . grad psi of the four fields (`system.field_values`)."""
+    from ..system import field_values
+
+    rho0, c0 = case.water_density, case.sound_speed
+    npn = len(w.points)
+    dirichlet = np.zeros(npn, bool)
+    absorbing = []
+    for side, kind in case.pool.boundaries.items():
+        if kind == "free":
+            dirichlet[w.faces[side].ravel()] = True
+        elif kind == "absorbing":
+            absorbing.append(w.faces[side])
+    free = np.flatnonzero(~dirichlet)
+    pmap = asm.reduced_numbering(npn, free)
+    g, vol = tet_gradients(w.points, w.tets)
+    pattern = asm.Pattern(w.tets, npn, pmap)
+    H = pattern.scalar(np.einsum("eid,ejd->eij", g, g) * (vol / rho0)[:, None, None])
+    Q = pattern.scalar(vol[:, None, None] * ((np.ones((4, 4)) + np.eye(4)) / 20.0)[None] / (rho0 * c0 ** 2))
+    B = face_mass(w.points, np.concatenate(absorbing), 1.0 / (rho0 * c0), pmap) if absorbing else None
+    centre = w.points[w.tets].mean(axis=1)
+    F = field_values(centre[:, :2], case.fin.pivot)             # (4, ne, 2): the fields lie in x-y
+    vals = np.einsum("fed,eid->fei", F, g[:, :, :2]) * vol[None, :, None]
+    fp = np.stack([np.bincount(w.tets.ravel(), v.ravel(), minlength=npn) for v in vals])
+    return H, Q, B, free, fp[:, free], pattern
+
+
+# ----------------------------------------------------------------------------- the coupling
+
+def plate_points(sys_, n: int = 3):
+    """Gauss points of the plate's quadrilaterals: (planform (x, z) (g, 2), weight * det J (g,),
+    the quad's nodes (g, 4), the bilinear N (g, 4), dN/dx, dN/dz (g, 4) each)."""
+    mesh = sys_.mesh
+    p, w = el.gauss(n)
+    N, dN = el.shape(p)
+    X = mesh.points[mesh.quads]
+    _, det, inv = el.jacobians(X, dN)
+    grad = np.einsum("eqsr,qir->eqis", inv, dN)
+    xz = np.einsum("qi,eid->eqd", N, X).reshape(-1, 2)
+    nq = len(p)
+    nodes = np.repeat(mesh.quads, nq, axis=0)
+    return (xz, (w[None] * det).ravel(), nodes, np.tile(N, (len(X), 1)),
+            grad[..., 0].reshape(-1, 4), grad[..., 1].reshape(-1, 4))
+
+
+def jump_operator(sys_, w: Water, xz: np.ndarray) -> sp.csr_matrix:
+    """(g, npn): the pressure jump p+ - p- at the plate points xz (planform coordinates)."""
+    from matplotlib.tri import Triangulation
+
+    xr, _, zc = placement(sys_.case)
+    P = w.points[w.plus]
+    tri = Triangulation(w.points[:, 0] - xr, w.points[:, 2] - zc, w.plus)
+    finder = tri.get_trifinder()
+    t = finder(xz[:, 0], xz[:, 1])
+    miss = t < 0
+    if np.any(miss):                            # a point on the outline, outside by round-off
+        c = P.mean(axis=1)[:, [0, 2]] - [xr, zc]
+        t[miss] = np.argmin(np.linalg.norm(c[None] - xz[miss][:, None], axis=2), axis=1)
+    a, b, cc = (P[t, k][:, [0, 2]] - [xr, zc] for k in range(3))
+    det = (b[:, 0] - a[:, 0]) * (cc[:, 1] - a[:, 1]) - (cc[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
+    l1 = ((xz[:, 0] - a[:, 0]) * (cc[:, 1] - a[:, 1]) - (cc[:, 0] - a[:, 0]) * (xz[:, 1] - a[:, 1])) / det
+    l2 = ((b[:, 0] - a[:, 0]) * (xz[:, 1] - a[:, 1]) - (xz[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / det
+    lam = np.clip(np.stack([1 - l1 - l2, l1, l2], 1), 0.0, 1.0)
+    lam /= lam.sum(axis=1, keepdims=True)
+    rows = np.repeat(np.arange(len(xz)), 6)
+    cols = np.concatenate([w.plus[t], w.minus[t]], axis=1).ravel()
+    vals = np.concatenate([lam, -lam], axis=1).ravel()
+    J = sp.csr_matrix((vals, (rows, cols)), shape=(len(xz), len(w.points)))
+    J.sum_duplicates()          # on the outline plus and minus are one node: the jump is 0 there
+    return J
