@@ -51,7 +51,7 @@ DEFAULTS: dict[str, Any] = {
         }
     },
     "section": "plane-strain",
-    "water": {"density": 1000.0, "sound_speed": 1450.0},
+    "water": {"density": 1000.0, "sound_speed": 1450.0, "solver": "lu"},
     "pool": {
         "length": 5.0,
         "depth": 2.0,
@@ -59,7 +59,7 @@ DEFAULTS: dict[str, Any] = {
         "boundaries": {"top": "free", "bottom": "rigid", "left": "rigid", "right": "rigid",
                        "front": "rigid", "back": "rigid"},
     },
-    "mesh": {"fin_size": "auto", "far_size": 0.1, "grading": 0.5},
+    "mesh": {"fin_size": "auto", "far_size": 0.1, "grading": 0.5, "edge_refine": 8.0, "edge_slope": 0.3},
     "modal": {"modes": 8, "media": ["vacuum", "water"]},
     "dynamic": {
         "kinematics": {"pitch_amplitude": 40.0, "heave_amplitude": 0.7, "phase": 90.0,
@@ -85,6 +85,7 @@ MICRO_KEYS = ("rule", "fiber_fraction", "fiber", "matrix")
 PHASE_KEYS = ("E", "nu", "density")
 MEDIA = ("vacuum", "water", "water-incompressible")
 BOUNDARY_KINDS = ("free", "rigid", "absorbing")
+WATER_SOLVERS = ("lu", "amg")      # the water's H: sparse LU, or conjugate gradients with algebraic multigrid
 SIDES = ("top", "bottom", "left", "right")
 SIDES_3D = SIDES + ("front", "back")       # z = 0 and z = width
 
@@ -141,6 +142,8 @@ class MeshSizes:
     fin_size: float
     far_size: float
     grading: float
+    edge_refine: float = 8.0   # 3D pool: elements fin_size / edge_refine at the plate's outline ...
+    edge_slope: float = 0.3    # ... growing by edge_slope per unit distance from it
 
 
 @dataclass(frozen=True)
@@ -192,6 +195,7 @@ class Case:
     resolved: dict = field(repr=False, compare=False)
     static: StaticLoads = StaticLoads((0.0, -10.0), 0.0, False, 0.0)
     model: str = "2d"
+    water_solver: str = "lu"
 
     @property
     def output_path(self) -> Path:
@@ -578,6 +582,7 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     section = ck.choice(cfg["section"], "section", ("plane-strain", "plane-stress"))
     rho0 = ck.number(cfg["water"]["density"], "water.density", positive=True)
     c0 = ck.number(cfg["water"]["sound_speed"], "water.sound_speed", positive=True)
+    water_solver = ck.choice(cfg["water"]["solver"], "water.solver", WATER_SOLVERS)
 
     L = ck.number(cfg["pool"]["length"], "pool.length", positive=True)
     H = ck.number(cfg["pool"]["depth"], "pool.depth", positive=True)
@@ -625,6 +630,14 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     if model == "2d" and far < fin_size:
         ck.fail("mesh.far_size", f"must not be smaller than fin_size ({fin_size:g} m)")
     grading = ck.number(m["grading"], "mesh.grading", positive=True)
+    user_mesh = data.get("mesh") or {}
+    for k in ("edge_refine", "edge_slope"):
+        if model == "2d" and user_mesh.get(k, DEFAULTS["mesh"][k]) != DEFAULTS["mesh"][k]:
+            ck.fail(f"mesh.{k}", "only for model: 3d (the 3D pool's grading at the plate's outline)")
+    edge_refine = ck.number(m["edge_refine"], "mesh.edge_refine", positive=True)
+    if edge_refine < 1:
+        ck.fail("mesh.edge_refine", f"{edge_refine:g}: at least 1 (the outline's elements are fin_size / edge_refine)")
+    edge_slope = ck.number(m["edge_slope"], "mesh.edge_slope", positive=True)
 
     modes = ck.integer(cfg["modal"]["modes"], "modal.modes", 1)
     media = cfg["modal"]["media"]
@@ -678,7 +691,7 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     return Case(
         name=name, source=source, model=model,
         fin=Fin(tuple(plies), (x0, y0), pivot, planform),
-        materials=materials, section=section, water_density=rho0, sound_speed=c0,
-        pool=Pool(L, H, bounds, W), mesh=MeshSizes(fin_size, far, grading),
+        materials=materials, section=section, water_density=rho0, sound_speed=c0, water_solver=water_solver,
+        pool=Pool(L, H, bounds, W), mesh=MeshSizes(fin_size, far, grading, edge_refine, edge_slope),
         modes=modes, media=media, dynamic=dyn, output=output, resolved=cfg, static=static,
     )

@@ -118,8 +118,10 @@ class System:
         once and shared: the vacuum, water and added-mass eigen-solves and the quasi-static
         start all factorise K."""
         if name not in self._factors:
-            block = "u" if name in ("K", "M") else "p"
-            self._factors[name] = ordering.LU(getattr(self, name), self.order(block))
+            if name == "H" and self.case.water_solver == "amg":
+                self._factors[name] = ordering.factor(self.H, None, "amg")
+            else:
+                self._factors[name] = ordering.LU(getattr(self, name), self.order("u" if name in ("K", "M") else "p"))
         return self._factors[name]
 
     def drop_factors(self) -> None:

@@ -97,3 +97,40 @@ class LU:
         x = np.empty_like(y)
         x[self.perm] = y
         return x
+
+
+class AMG:
+    """Conjugate gradients preconditioned by smoothed-aggregation algebraic multigrid (pyamg), for
+    a symmetric positive definite A (the water's H with a free side): the same `solve` as LU,
+    to a relative residual of `tol`. Its memory is a few times A's, where the LU of a 3D
+    Laplacian fills in as n^(4/3); its cost is a V-cycle per iteration and right-hand side."""
+
+    def __init__(self, A: sp.spmatrix, tol: float = 1e-11):
+        import pyamg
+
+        self.A = A.tocsr()
+        self.tol = tol
+        self.ml = pyamg.smoothed_aggregation_solver(self.A, B=np.ones((A.shape[0], 1)), symmetry="symmetric")
+        self.shape = A.shape
+        self.iterations = 0
+
+    @property
+    def fill(self) -> int:
+        return int(sum(lv.A.nnz for lv in self.ml.levels))
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        if b.ndim == 2:
+            return np.column_stack([self.solve(b[:, j]) for j in range(b.shape[1])])
+        if not np.any(b):
+            return np.zeros_like(b)
+        res = []
+        x = self.ml.solve(b, tol=self.tol, accel="cg", maxiter=500, residuals=res)
+        self.iterations += len(res)
+        if res[-1] > 10 * self.tol * res[0]:
+            raise RuntimeError(f"AMG-CG did not converge: residual {res[-1] / res[0]:.1e} after {len(res)} iterations")
+        return x
+
+
+def factor(A: sp.spmatrix, perm: np.ndarray | None, method: str = "lu", scaled: bool = False):
+    """The solver of A: "lu" (sparse LU in the given ordering) or "amg" (AMG-CG, for H)."""
+    return AMG(A) if method == "amg" else LU(A, perm, scaled=scaled)

@@ -18,9 +18,10 @@ the root as round the 2D fin's root face; the foot pocket is not modelled). An o
 lies on a pool wall (a fin spanning the pool, the 2D limit) is doubled too: there the wall, not
 the flow round the edge, closes the plate.
 
-The coupling is integrated on the plate's own quadrilaterals (3 x 3 Gauss points), each point
-located in the water's triangles on the plate, whose P1 functions are evaluated there: the two
-meshes of the planform need not match.
+The coupling is integrated on the water's triangles on the plate (6 points each), each point
+located in the plate's quadrilaterals, whose bilinear functions are evaluated there: the two
+meshes of the planform need not match, and the water's graded triangles at the outline, where
+the jump falls to zero, are integrated as finely as they resolve it.
 """
 
 from __future__ import annotations
@@ -36,9 +37,7 @@ from ..fem import assembly as asm
 from . import element as el
 
 FACES = ("top", "bottom", "left", "right", "front", "back")
-MESH_FORMAT = 1
-EDGE_REFINE = 8.0        # the water's elements at the plate's outline: fin_size / EDGE_REFINE ...
-EDGE_SLOPE = 0.3         # ... growing by EDGE_SLOPE per unit distance from it, up to fin_size
+MESH_FORMAT = 2
 
 
 def _perimeter(case: Case) -> float:
@@ -70,7 +69,8 @@ def placement(case: Case) -> tuple[float, float, float]:
 
 def key_data(case: Case) -> dict:
     p = case.pool
-    return {"format": MESH_FORMAT, "edge": EDGE_REFINE, "pool": [p.length, p.depth, p.width],
+    ms = case.mesh
+    return {"format": MESH_FORMAT, "edge": [ms.edge_refine, ms.edge_slope], "pool": [p.length, p.depth, p.width],
             "placement": list(placement(case)),
             "planform": [list(pt) for pt in case.fin.planform.outline],
             "sizes": [case.mesh.fin_size, case.mesh.far_size, case.mesh.grading]}
@@ -125,19 +125,28 @@ def build_model(gmsh, case: Case, path: Path) -> None:
     fld.setNumbers(dist, "SurfacesList", plates)
     # At the plate's free edges the jump falls to zero as sqrt(distance), where P1 falls
     # linearly over the last element: an element of size h there loses the plate a strip of
-    # ~h/2 (a disk's added mass 18 % low at h = a/8). Elements of EDGE_REFINE smaller there.
+    # ~h/2 (a disk's added mass 18 % low at h = a/8). Elements edge_refine times smaller
+    # there, growing by edge_slope per unit distance back to fin_size; the slope bounds the
+    # error of the graded layer (bench/pool3d.py: a disk's added mass -3.2 % at slope 0.15,
+    # +0.2 % at 0.1, edge_refine 32 at both).
+    # Only the free edges: along a pool wall the plate is closed by the wall (no jump to zero).
+    free_edges = []
+    for t in sorted(outline):
+        x0, y0, z0, x1, y1, z1 = gmsh.model.getBoundingBox(1, t)
+        if not ((z1 < tol) or (z0 > W - tol) or (x1 < tol) or (x0 > L - tol)):
+            free_edges.append(t)
     edge = fld.add("Distance")
-    fld.setNumbers(edge, "CurvesList", sorted(outline))
-    fld.setNumber(edge, "Sampling", int(min(20000, max(50, 4 * EDGE_REFINE * _perimeter(case) / ms.fin_size))))
+    fld.setNumbers(edge, "CurvesList", free_edges or sorted(outline))
+    r, slope = ms.edge_refine, ms.edge_slope
+    fld.setNumber(edge, "Sampling", int(min(20000, max(50, 4 * r * _perimeter(case) / ms.fin_size))))
     mn = fld.add("Min")
     fld.setNumbers(mn, "FieldsList", [graded(dist, ms.fin_size, ms.grading),
-                                      graded(edge, ms.fin_size / EDGE_REFINE,
-                                             ms.fin_size * (1 - 1 / EDGE_REFINE) / EDGE_SLOPE, ms.fin_size)])
+                                      graded(edge, ms.fin_size / r, ms.fin_size * (1 - 1 / r) / slope, ms.fin_size)])
     fld.setAsBackgroundMesh(mn)
     for opt in ("MeshSizeExtendFromBoundary", "MeshSizeFromPoints", "MeshSizeFromCurvature"):
         gmsh.option.setNumber(f"Mesh.{opt}", 0)
     gmsh.option.setNumber("Mesh.Algorithm", 6)
-    gmsh.option.setNumber("Mesh.Algorithm3D", 1)
+    gmsh.option.setNumber("Mesh.Algorithm3D", 10)          # HXT: 5x Delaunay at these sizes (one thread: reproducible)
     gmsh.option.setNumber("Mesh.RandomSeed", 1)
     gmsh.model.mesh.generate(3)
     gmsh.option.setNumber("Mesh.SaveAll", 0)
@@ -294,28 +303,65 @@ def plate_points(sys_, n: int = 3):
             grad[..., 0].reshape(-1, 4), grad[..., 1].reshape(-1, 4))
 
 
-def jump_operator(sys_, w: Water, xz: np.ndarray) -> sp.csr_matrix:
-    """(g, npn): the pressure jump p+ - p- at the plate points xz (planform coordinates)."""
+# Dunavant's 6-point rule, exact to degree 4 on a triangle: barycentric points and weights.
+_A, _B = 0.445948490915965, 0.091576213509771
+TRI6 = np.array([[_A, _A, 1 - 2 * _A], [_A, 1 - 2 * _A, _A], [1 - 2 * _A, _A, _A],
+                 [_B, _B, 1 - 2 * _B], [_B, 1 - 2 * _B, _B], [1 - 2 * _B, _B, _B]])
+TRI6_W = np.array([0.223381589678011] * 3 + [0.109951743655322] * 3)
+
+
+def locate_in_quads(mesh, xz: np.ndarray):
+    """The plate quadrilateral holding each point xz (g, 2) and the point's reference coordinates
+    there: (quad (g,), xi (g, 2)). Found by the quads' diagonal halves, then Newton on the
+    bilinear map (exact for parallelograms after one step)."""
     from matplotlib.tri import Triangulation
 
-    xr, _, zc = placement(sys_.case)
-    P = w.points[w.plus]
-    tri = Triangulation(w.points[:, 0] - xr, w.points[:, 2] - zc, w.plus)
-    finder = tri.get_trifinder()
-    t = finder(xz[:, 0], xz[:, 1])
+    q = mesh.quads
+    halves = np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]])
+    tri = Triangulation(mesh.points[:, 0], mesh.points[:, 1], halves)
+    t = tri.get_trifinder()(xz[:, 0], xz[:, 1])
     miss = t < 0
-    if np.any(miss):                            # a point on the outline, outside by round-off
-        c = P.mean(axis=1)[:, [0, 2]] - [xr, zc]
+    if np.any(miss):                            # on the outline, outside by round-off
+        c = mesh.points[halves].mean(axis=1)
         t[miss] = np.argmin(np.linalg.norm(c[None] - xz[miss][:, None], axis=2), axis=1)
-    a, b, cc = (P[t, k][:, [0, 2]] - [xr, zc] for k in range(3))
-    det = (b[:, 0] - a[:, 0]) * (cc[:, 1] - a[:, 1]) - (cc[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
-    l1 = ((xz[:, 0] - a[:, 0]) * (cc[:, 1] - a[:, 1]) - (cc[:, 0] - a[:, 0]) * (xz[:, 1] - a[:, 1])) / det
-    l2 = ((b[:, 0] - a[:, 0]) * (xz[:, 1] - a[:, 1]) - (xz[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / det
-    lam = np.clip(np.stack([1 - l1 - l2, l1, l2], 1), 0.0, 1.0)
-    lam /= lam.sum(axis=1, keepdims=True)
+    quad = t % len(q)
+    X = mesh.points[q[quad]]                    # (g, 4, 2)
+    xi = np.zeros((len(xz), 2))
+    for _ in range(20):
+        N, dN = el.shape(xi)                    # per point: N (g, 4), dN (g, 4, 2) at its own xi
+        r = xz - np.einsum("gi,gid->gd", N, X)
+        Jm = np.einsum("gir,gis->grs", dN, X)   # d x_s / d xi_r
+        step = np.linalg.solve(np.swapaxes(Jm, 1, 2), r[..., None])[..., 0]
+        xi = np.clip(xi + step, -1.0, 1.0)
+        if np.abs(step).max() < 1e-12:
+            break
+    return quad, xi
+
+
+def coupling_points(sys_, w: Water):
+    """Quadrature of the coupling int [p] N_w dA on the water's triangles of the plate (6 points
+    each, so that the jump, linear there, and the graded triangles at the outline are integrated
+    as finely as the water resolves them; integrating on the plate's quads instead sampled the
+    outline's small triangles too coarsely, which lumps the load and raises the added mass).
+
+    Returns the points' planform (x, z) (g, 2), weights (g,), plate nodes (g, 4), bilinear N,
+    dN/dx, dN/dz (g, 4) each, and the jump operator (g, npn): p+ - p- at each point."""
+    xr, _, zc = placement(sys_.case)
+    P = w.points[w.plus][:, :, [0, 2]] - [xr, zc]                   # (k, 3, 2)
+    e1, e2 = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
+    area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    xz = np.einsum("qa,kad->kqd", TRI6, P).reshape(-1, 2)
+    wd = (area[:, None] * TRI6_W[None]).ravel()
+    quad, xi = locate_in_quads(sys_.mesh, xz)
+    N, dN = el.shape(xi)
+    X = sys_.mesh.points[sys_.mesh.quads[quad]]
+    Jm = np.einsum("gir,gis->grs", dN, X)
+    grad = np.einsum("gsr,gir->gis", np.linalg.inv(Jm), dN)          # dN/dx_s
+    nq = len(TRI6)
     rows = np.repeat(np.arange(len(xz)), 6)
-    cols = np.concatenate([w.plus[t], w.minus[t]], axis=1).ravel()
-    vals = np.concatenate([lam, -lam], axis=1).ravel()
-    J = sp.csr_matrix((vals, (rows, cols)), shape=(len(xz), len(w.points)))
+    cols = np.concatenate([np.repeat(w.plus, nq, axis=0), np.repeat(w.minus, nq, axis=0)], axis=1).ravel()
+    lam = np.tile(TRI6, (len(P), 1))
+    J = sp.csr_matrix((np.concatenate([lam, -lam], axis=1).ravel(), (rows, cols)), shape=(len(xz), len(w.points)))
     J.sum_duplicates()          # on the outline plus and minus are one node: the jump is 0 there
-    return J
+    J.eliminate_zeros()
+    return xz, wd, sys_.mesh.quads[quad], N, grad[..., 0], grad[..., 1], J

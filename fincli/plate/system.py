@@ -153,8 +153,12 @@ class PlateSystem:
 
     def factor(self, name: str) -> ordering.LU:
         if name not in self._factors:
-            block = "u" if name in ("K", "M") else "p"
-            self._factors[name] = ordering.LU(getattr(self, name), self.order(block), scaled=block == "u")
+            if name in ("K", "M"):
+                self._factors[name] = ordering.LU(getattr(self, name), self.order("u"), scaled=True)
+            else:
+                method = self.case.water_solver if name == "H" else "lu"
+                self._factors[name] = ordering.factor(getattr(self, name),
+                                                      None if method == "amg" else self.order("p"), method)
         return self._factors[name]
 
     def drop_factors(self) -> None:
@@ -340,13 +344,13 @@ def add_water(sys_: PlateSystem, pool_mesh) -> PlateSystem:
     """Put the plate in its pool: the cracked water, H, Q, B, the coupling C = int N_w (psi+ -
     psi-) dA, the frame loads, and the force rows (lift, pitch and roll moments about the ankle,
     linear in the pressure jump)."""
-    from .pool import crack, jump_operator, placement, plate_points, water_matrices
+    from .pool import coupling_points, crack, placement, water_matrices
 
     case = sys_.case
     w = crack(pool_mesh, case)
     H, Q, B, p_free, fp, pattern = water_matrices(case, w)
-    xz, wd, nodes, N, dNx, dNz = plate_points(sys_)
-    J = jump_operator(sys_, w, xz)[:, p_free]                        # (g, np)
+    xz, wd, nodes, N, dNx, dNz, J = coupling_points(sys_, w)
+    J = J[:, p_free].tocsr()                                         # (g, np)
     nn = len(sys_.mesh.points)
     rows = np.repeat(np.arange(len(xz)), 4)
     Sw = sp.csr_matrix((N.ravel(), (rows, nodes.ravel())), shape=(len(xz), nn))   # w at the points
