@@ -331,6 +331,10 @@ def format_dynamic_summary(name: str, h: dict, summary: dict) -> str:
             y = h[q]
             lines.append(f"  {q:<7} mean {y.mean():>10.4g}  peak {y[np.argmax(np.abs(y))]:>10.4g}  "
                          f"rms {np.sqrt(np.mean(y ** 2)):>10.4g} {u}")
+    if "side_force" in h:      # 3D: zero for a planform and layup symmetric about the centre line
+        lines.append("  3D, whole run: " + ", ".join(
+            f"{q.replace('_', ' ')} peak {h[q][np.argmax(np.abs(h[q]))]:.3g} {h['units'][q]}"
+            for q in ("side_force", "roll_moment", "yaw_moment")))
     return "\n".join(lines)
 
 

@@ -53,12 +53,15 @@ class ResultCase:
                 self.dynamic = {k: g[k][()] for k in ("time", "thrust", "lift", "moment", "tip_displacement")}
                 self.dynamic["attrs"] = dict(g.attrs)
                 self.dynamic["snap_time"] = g["snapshots/time"][()]
+                self.dynamic["units"] = {q: str(g[q].attrs.get("units", "")) for q in ("thrust", "lift", "moment")}
             m = f["mesh"]
             self.model = str(m.attrs.get("model", "2d"))
             if self.model == "3d":
                 self.mesh = {k: m[k][()] for k in ("fin_nodes", "fin_elements")}
-                if "vacuum" in f.get("modal", {}):
-                    self.modal["vacuum"]["u"] = f["modal/vacuum/u"][:6]
+                for medium in self.modal:       # the first six fin modes of each medium
+                    fin = np.flatnonzero(self.modal[medium]["fin_energy_fraction"] > 0.5)[:6]
+                    self.modal[medium]["u"] = f[f"modal/{medium}/u"][np.sort(fin)] if len(fin) else None
+                    self.modal[medium]["u_index"] = fin
             else:
                 self.mesh = {k: m[k][()] for k in ("points", "triangles", "region", "fin_nodes", "fin_elements")}
             if "pressure_nodes" in m:
@@ -209,16 +212,17 @@ def plate_mode_kind(nodes: np.ndarray, quads: np.ndarray, u: np.ndarray) -> str:
     return "torsion" if np.sum(anti ** 2) > 0.5 * np.sum(w[ok] ** 2) else "bending"
 
 
-def figure_plate_modes(c: ResultCase, out: Path) -> tuple[str, list[str]] | None:
-    """Contours of the deflection w on the planform, the first six vacuum modes of a 3D fin."""
-    if c.model != "3d" or "u" not in c.modal.get("vacuum", {}):
+def figure_plate_modes(c: ResultCase, out: Path, medium: str = "vacuum") -> tuple[str, list[str], list[float]] | None:
+    """Contours of the deflection w on the planform, the first six fin modes of a 3D fin in the
+    medium (in water: the modes whose energy is mostly the fin's)."""
+    if c.model != "3d" or c.modal.get(medium, {}).get("u") is None:
         return None
     plt = _mpl()
-    m = c.modal["vacuum"]
+    m = c.modal[medium]
     nodes, quads = c.mesh["fin_nodes"], c.mesh["fin_elements"]
     tri = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
     fig, axes = plt.subplots(2, 3, figsize=(11, 6.5), constrained_layout=True)
-    kinds = []
+    kinds, freqs = [], [float(m["frequency"][i]) for i in m["u_index"]]
     for j, ax in enumerate(axes.ravel()[: len(m["u"])]):
         u = m["u"][j]
         kind = plate_mode_kind(nodes, quads, u)
@@ -228,13 +232,15 @@ def figure_plate_modes(c: ResultCase, out: Path) -> tuple[str, list[str]] | None
         ax.tricontourf(nodes[:, 0], nodes[:, 2], tri, w, levels=np.linspace(-lim, lim, 21), cmap="RdBu_r")
         ax.tricontour(nodes[:, 0], nodes[:, 2], tri, w, levels=[0.0], colors="k", linewidths=0.8)
         ax.set_aspect("equal")
-        ax.set_title(f"mode {j + 1}: {m['frequency'][j]:.2f} Hz" + (f" ({kind})" if kind else ""), fontsize=9)
+        ax.set_title(f"mode {m['u_index'][j] + 1}: {freqs[j]:.3g} Hz" + (f" ({kind})" if kind else ""), fontsize=9)
         ax.set_xlabel("x [m]", fontsize=8)
         ax.set_ylabel("z [m]", fontsize=8)
-    fig.suptitle(f"{c.name} in vacuum: deflection w on the planform (red up, blue down, black: nodal lines)")
-    path = out / f"plate_modes_{c.name}.png"
+    for ax in axes.ravel()[len(m["u"]):]:
+        ax.set_visible(False)
+    fig.suptitle(f"{c.name} in {medium}: deflection w on the planform (red up, blue down, black: nodal lines)")
+    path = out / f"plate_modes_{c.name}{'' if medium == 'vacuum' else '_' + medium}.png"
     _save(fig, path)
-    return path.name, kinds
+    return path.name, kinds, freqs
 
 
 def figure_mode_shapes(c: ResultCase, out: Path) -> str | None:
@@ -288,8 +294,12 @@ def figure_histories(cases: list[ResultCase], fam: str, out: Path) -> str | None
         ax.axhline(0, color="k", lw=0.5)
     axes[0].legend(ncol=4, fontsize=8)
     axes[-1].set_xlabel("time t [s]")
-    fig.suptitle(f"Family {fam}, {FAMILIES.get(fam, '')}: fin-frame forces per metre of span")
-    path = out / f"forces_{fam}.png"
+    units = have[0].dynamic["units"]
+    for ax, q in zip(axes, QUANT):
+        ax.set_ylabel(f"{ax.get_ylabel().split('[')[0].strip()} [{units[q]}]" if units.get(q) else ax.get_ylabel())
+    fig.suptitle(f"Family {fam}, {FAMILIES.get(fam.split()[0], '')}: fin-frame forces"
+                 + (" per metre of span" if have[0].model == "2d" else " on the blade"))
+    path = out / f"forces_{fam.replace(' (3D)', '-3d')}.png"
     _save(fig, path)
     return path.name
 
@@ -322,6 +332,44 @@ def figure_pressure_snapshots(c: ResultCase, out: Path, times=(2.0, 4.0, 6.0, 8.
     path = out / f"pressure_{c.name}.png"
     _save(fig, path)
     return path.name
+
+
+def two_d_and_three_d(cases: list[ResultCase], paper: dict) -> list[str]:
+    """The seed layups' f1 in vacuum and in water as 2D strips and as 3D plates, side by side,
+    with the paper's 2D tables and its one 3D figure (4 plies, family A)."""
+    by = {}
+    for c in cases:
+        if "vacuum" in c.modal or "water" in c.modal:
+            by[(c.family.replace(" (3D)", ""), c.n_plies, c.model)] = c
+    rows = sorted({(f, n) for f, n, m in by if m == "3d"})
+    if not rows:
+        return []
+
+    def f1(c, medium):
+        return float(_fin_modes(c, medium)[0]) if c is not None and medium in c.modal else None
+
+    def cell(v, digits=3):
+        return f"{v:.{digits}g}" if v is not None else "–"
+
+    lines = ["## 2D strip and 3D plate: f1 in vacuum and in water", "",
+             "f1 [Hz]. The 2D model is a strip of the fin in plane strain, its water a 2D pool; the 3D model the "
+             "laminated plate with its planform (configs/3d) in the 3D pool. In 3D the water flows round the "
+             "blade's sides and tip, so its added mass is a fraction of the strip's and the wet/dry ratio rises. "
+             "The paper gives one 3D figure, for 4 plies: 7.74 Hz in vacuum, 1.13 Hz in water (its planform is "
+             "not published).", "",
+             "| layup | 2D vacuum | 2D water | 2D wet/dry | 3D vacuum | 3D water | 3D wet/dry | paper 2D vac / water | paper 3D vac / water |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for fam, n in rows:
+        c2, c3 = by.get((fam, n, "2d")), by.get((fam, n, "3d"))
+        v2, w2, v3, w3 = f1(c2, "vacuum"), f1(c2, "water"), f1(c3, "vacuum"), f1(c3, "water")
+        p2 = paper.get(fam, {})
+        pv, pw = (p2.get("vacuum", {}).get(n) or [None])[0], (p2.get("water", {}).get(n) or [None])[0]
+        p3 = paper.get("3d", {}).get(fam, {}).get(n, {})
+        ratio = lambda w, v: f"{w / v:.3f}" if w and v else "–"  # noqa: E731
+        lines.append(f"| {fam}-{n}L | {cell(v2)} | {cell(w2)} | {ratio(w2, v2)} | {cell(v3)} | {cell(w3)} | "
+                     f"{ratio(w3, v3)} | {cell(pv)} / {cell(pw)} | "
+                     + (f"{p3['vacuum']} / {p3['water']} (ratio {p3['water'] / p3['vacuum']:.3f})" if p3 else "–") + " |")
+    return lines + [""]
 
 
 def summary_table(cases: list[ResultCase]) -> list[str]:
@@ -369,16 +417,22 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
     lines.append("")
     plates = [c for c in cases if c.model == "3d"]
     if plates:
-        lines += ["## 3D plates: mode shapes in vacuum", "",
-                  "Deflection w on the planform; a mode is torsion when w is mostly antisymmetric across the "
-                  "blade's centre line, bending when mostly symmetric.", ""]
-        for c in plates:
-            drawn = figure_plate_modes(c, out)
-            if drawn:
-                name, kinds = drawn
-                lines += [f"{c.name}: " + ", ".join(f"mode {i + 1} {k or '?'} ({c.modal['vacuum']['frequency'][i]:.2f} Hz)"
-                                                      for i, k in enumerate(kinds)) + ".", "",
-                          f"![{c.name} plate modes]({name})", ""]
+        lines += two_d_and_three_d(cases, paper)
+        for medium in ("vacuum", "water"):
+            have = [c for c in plates if c.modal.get(medium, {}).get("u") is not None]
+            if not have:
+                continue
+            lines += [f"## 3D plates: mode shapes in {medium}", "",
+                      "Deflection w on the planform; a mode is torsion when w is mostly antisymmetric across the "
+                      "blade's centre line, bending when mostly symmetric."
+                      + (" Fin modes only (fin energy share > 0.5), numbered among all wet modes." if medium == "water" else ""),
+                      ""]
+            for c in have:
+                name, kinds, freqs = figure_plate_modes(c, out, medium)
+                idx = c.modal[medium]["u_index"]
+                lines += [f"{c.name}: " + ", ".join(f"mode {i + 1} {k or '?'} ({fr:.3g} Hz)"
+                                                      for i, k, fr in zip(idx, kinds, freqs)) + ".", "",
+                          f"![{c.name} plate modes in {medium}]({name})", ""]
     five = [c for c in cases if c.n_plies == 5 and "water" in c.modal]
     if five:
         lines += ["## Mode shapes in water (paper Fig. 2)", ""]
@@ -389,18 +443,21 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
     dyn = [c for c in cases if c.dynamic is not None]
     if dyn:
         lines += ["## Thrust, lift and moment (paper Figs. 3-8)", "",
-                  "Fin frame, per metre of span: thrust T = -R_x, lift L = R_y, moment about the ankle.", "",
+                  "Fin frame: thrust T = -R_x, lift L = R_y, moment about the ankle's axis; per metre of span "
+                  "for the 2D strips (N/m, N m/m), for the whole blade for the 3D plates (N, N m).", "",
                   "Histories computed by: " + "; ".join(
                       f"{c.name} {solver_description(c.dynamic['attrs'])}" for c in dyn) + ".", ""]
         for fam in sorted({c.family for c in dyn}):
             name = figure_histories(cases, fam, out)
             if name:
                 lines += [f"![forces {fam}]({name})", ""]
-        a5 = next((c for c in dyn if c.family == "A" and c.n_plies == 5), dyn[0])
-        name = figure_pressure_snapshots(a5, out)
+        flat = [c for c in dyn if c.model == "2d"]
+        a5 = next((c for c in flat if c.family == "A" and c.n_plies == 5), flat[0] if flat else None)
+        name = figure_pressure_snapshots(a5, out) if a5 else None
         if name:
             lines += ["## Pressure field (paper Fig. 9)", "", f"![pressure {a5.name}]({name})", ""]
-        lines += ["## Per-cycle summary", "", "Forces in N/m, moments in N m/m; peak is the value of largest magnitude. "
+        lines += ["## Per-cycle summary", "", "Forces in N/m and moments in N m/m for the 2D strips, in N and N m for "
+                  "the 3D plates; peak is the value of largest magnitude. "
                   f"A tip deflection above {LARGE_DEFLECTION:.0%} of the fin length is flagged: the linear model is then outside "
                   "its range; look for a wet frequency near the kinematic frequency or its double (the "
                   "centrifugal term theta'^2 oscillates at twice the kinematic frequency).", ""]

@@ -20,6 +20,6 @@ materials:
 mesh: {fin_size: 0.02}
 modal:
   modes: 8
-  media: [vacuum]
+  media: [vacuum, water]
 static: {tip_force: [0.0, -10.0]}
 output: results/3d/{name}.h5
