@@ -541,16 +541,21 @@ class Krylov:
 
 
 def series_error(Y: np.ndarray, Yref: np.ndarray, groups: list[list[int]]) -> np.ndarray:
-    """Per output series: max_t |Y - Yref| / max_t |Yref|, the peak floored at 1e-6 of the largest
-    peak of its group (series in the same units), so that a series that is zero by symmetry is
-    measured against its group's scale."""
+    """Per output series: max_t |Y - Yref| / max_t |Yref|, the peak floored at SYMMETRY_FLOOR of
+    the largest peak of its group (series in the same units). A series that is zero by
+    symmetry (a 3D fin's side force, roll and yaw) is computed as the mesh's asymmetry, a few
+    1e-6 of the lift, which the basis does not converge: it is measured against its group's
+    scale, not against its own noise."""
     peak = np.abs(Yref).max(axis=0)
     floor = np.zeros_like(peak)
     for g in groups:
-        floor[g] = 1e-6 * peak[g].max()
+        floor[g] = SYMMETRY_FLOOR * peak[g].max()
     scale = np.maximum(peak, floor)
     scale[scale == 0] = 1.0
     return np.abs(Y - Yref).max(axis=0) / scale
+
+
+SYMMETRY_FLOOR = 1e-3
 
 
 @dataclass
