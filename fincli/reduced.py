@@ -567,6 +567,8 @@ class Problem:
     c:     (2 nb, n + 1) [c; c'] at the output times t_0..t_n
     g0:    (2 nb,) [c; c'] at t = 0
     start: reduced model -> (z0, z0') its initial state
+    direct: (n_out, nb) outputs that the load coefficients give directly, Y += c^T direct^T
+            (a 3D plate's displaced water), or None
     """
 
     dt: float
@@ -575,16 +577,17 @@ class Problem:
     c: np.ndarray
     g0: np.ndarray
     start: object
+    direct: np.ndarray | None = None
 
     @classmethod
-    def of(cls, coef, rate, dt: float, n_steps: int, par: AlphaParameters, start) -> "Problem":
+    def of(cls, coef, rate, dt: float, n_steps: int, par: AlphaParameters, start, direct=None) -> "Problem":
         """From the load coefficients c(t) and their rates c'(t), callables of a time array
         returning (nb, len(t))."""
         times = np.arange(n_steps + 1) * dt
         tf = times[1:] - par.alpha_f * dt
         zero = np.zeros(1)
         return cls(dt, par, np.vstack([coef(tf), rate(tf)]), np.vstack([coef(times), rate(times)]),
-                   np.concatenate([coef(zero)[:, 0], rate(zero)[:, 0]]), start)
+                   np.concatenate([coef(zero)[:, 0], rate(zero)[:, 0]]), start, direct)
 
     @property
     def n_steps(self) -> int:
@@ -595,7 +598,11 @@ class Problem:
         steps = self.n_steps if steps is None else steps
         cm = r.condensed(self.dt)
         H = cm.simulate(self.g, cm.start(*self.start(r), self.g0), self.dt, self.par, steps, progress)
-        return cm, H, cm.outputs(H, self.c[:, :steps + 1])
+        Y = cm.outputs(H, self.c[:, :steps + 1])
+        if self.direct is not None:
+            nb = self.direct.shape[1]
+            Y = Y + self.c[:nb, :steps + 1].T @ self.direct.T
+        return cm, H, Y
 
 
 @dataclass
@@ -753,10 +760,14 @@ def run(sys_: System, duration: float | None = None, time_step: float | None = N
             return r.static(problem.g0[:4]), r.static(problem.g0[4:])
         return np.zeros(r.size), np.zeros(r.size)
 
-    problem = Problem.of(motion.load_coefficients, motion.load_coefficient_rates, dt, n_steps, par, start)
     t1 = time.perf_counter()
     model = Model(sys_, d.damping_mass, d.damping_stiffness)
     rows, groups, quad = output_spec(sys_)
+    direct = None
+    if getattr(sys_, "displaced", None) is not None:     # 3D: the plate's displaced water on
+        direct = np.zeros((2 + sum(len(r) for r in rows[1:]) + len(quad["S"]), 4))   # (R_y, M_z, M_x, R_x)
+        direct[2:6] = sys_.displaced
+    problem = Problem.of(motion.load_coefficients, motion.load_coefficient_rates, dt, n_steps, par, start, direct)
     basis, krylov, ch = build(model, rows, groups, problem, tolerance, status=status, quadratic=quad)
     tm["basis and choice"] = time.perf_counter() - t1
 

@@ -46,6 +46,7 @@ class Laminate:
     D: np.ndarray        # 3 x 3 [N m]
     As: np.ndarray       # 2 x 2 [N/m]
     inertia: np.ndarray  # (I0, I1, I2) [kg/m^2, kg/m, kg]
+    volume: np.ndarray = None   # (V0, V1, V2) = int (1, y, y^2) dy over the stack [m, m^2, m^3]
 
     @property
     def ABD(self) -> np.ndarray:
@@ -61,15 +62,17 @@ def laminate(plies: list[tuple[Orthotropic, float, float, float]], kappa: float 
     reference plane."""
     A, B, D = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((3, 3))
     As = np.zeros((2, 2))
-    inertia = np.zeros(3)
+    inertia, volume = np.zeros(3), np.zeros(3)
     for m, angle, y0, y1 in plies:
         Q, G = ply_stiffness(m, angle)
         A += Q * (y1 - y0)
         B += Q * (y1 ** 2 - y0 ** 2) / 2
         D += Q * (y1 ** 3 - y0 ** 3) / 3
         As += kappa * G * (y1 - y0)
-        inertia += m.density * np.array([y1 - y0, (y1 ** 2 - y0 ** 2) / 2, (y1 ** 3 - y0 ** 3) / 3])
-    return Laminate(A, B, D, As, inertia)
+        moments = np.array([y1 - y0, (y1 ** 2 - y0 ** 2) / 2, (y1 ** 3 - y0 ** 3) / 3])
+        inertia += m.density * moments
+        volume += moments
+    return Laminate(A, B, D, As, inertia, volume)
 
 
 def isotropic(E: float, nu: float, density: float) -> Orthotropic:

@@ -312,16 +312,17 @@ def solve_static(sys_: PlateSystem, tip_force=(0.0, -10.0), pressure: float = 0.
 
 # ----------------------------------------------------------------------------- in the pool
 
-def frame_loads(sys_: PlateSystem, y_o: float) -> np.ndarray:
+def frame_loads(sys_: PlateSystem, y_o: float, moments: str = "inertia") -> np.ndarray:
     """f_s = int rho F . u of the four frame fields on every plate dof, (4, nn * 5). Through the
     thickness (y = y_p + zeta, Y = y - y_O = Yp + zeta) with the stack's I0, I1, I2:
         u_x: I0 F_x(0) + I1 dF_x/dY,   beta_x: I1 F_x(0) + I2 dF_x/dY,   w: I0 F_y(0) + I1 dF_y/dY
-    for ex = (1, 0), ey = (0, 1), rot = (Y, -X), rad = (X, Y)."""
+    for ex = (1, 0), ey = (0, 1), rot = (Y, -X), rad = (X, Y). moments = "volume": the same with
+    the stack's volume moments V0, V1, V2 in place of I0, I1, I2 (rho = 1)."""
     from .pool import placement, plate_points
 
     xr, yp, _ = placement(sys_.case)
     xz, wd, nodes, N, _, _ = plate_points(sys_)
-    I = np.array([lam.inertia for lam in sys_.laminates])[np.repeat(sys_.mesh.region, len(wd) // len(sys_.mesh.quads))]
+    I = np.array([getattr(lam, moments) for lam in sys_.laminates])[np.repeat(sys_.mesh.region, len(wd) // len(sys_.mesh.quads))]
     I0, I1, I2 = I[:, 0], I[:, 1], I[:, 2]
     X = xr + xz[:, 0] - sys_.case.fin.pivot[0]
     Yp = yp - y_o
@@ -338,6 +339,32 @@ def frame_loads(sys_: PlateSystem, y_o: float) -> np.ndarray:
         for comp, c in ((UX, cu), (BX, cb), (W, cw)):
             np.add.at(out[f, :, comp], nodes, (wd * c)[:, None] * N)
     return out.reshape(4, -1)
+
+
+def displaced_water(sys_: PlateSystem, y_o: float, z_o: float) -> tuple[np.ndarray, np.ndarray]:
+    """The water the plate's volume displaces, which a surface in the water does not: in the
+    frame's field F the water around the fin is pushed by the pressure gradient rho0 F, and a
+    body of volume V feels -rho0 int_V F dV (Archimedes in the moving frame; the 2D model, whose
+    fin has its volume, gets it from the pressure on its faces: its rigid fin in heave has lift
+    rho0 A h''). Returns the load on the plate dofs (4, nn * 5), -rho0 `frame_loads` with the
+    stack's volume moments, and its resultants per field (4 outputs R_y, M_z, M_x, R_x; 4
+    fields): R = int f dV, M_z = int (X f_y - Y f_x) dV, M_x = -int Z f_y dV about the ankle."""
+    from .pool import placement, plate_points
+
+    rho0 = sys_.case.water_density
+    xr, yp, zc = placement(sys_.case)
+    xz, wd, _, _, _, _ = plate_points(sys_)
+    V = np.array([lam.volume for lam in sys_.laminates])[np.repeat(sys_.mesh.region, len(wd) // len(sys_.mesh.quads))]
+    V0, V1, V2 = V[:, 0], V[:, 1], V[:, 2]
+    X, Z, Yp = xr + xz[:, 0] - sys_.case.fin.pivot[0], zc + xz[:, 1] - z_o, yp - y_o
+    iY, iYY = Yp * V0 + V1, Yp ** 2 * V0 + 2 * Yp * V1 + V2      # int Y, int Y^2 through the stack
+    zero = np.zeros_like(X)
+    # per field: (int F_x, int F_y, int Y F_x) through the stack, F = ex, ey, rot (Y, -X), rad (X, Y)
+    fields = [(V0, zero, iY), (zero, V0, zero), (iY, -X * V0, iYY), (X * V0, iY, X * iY)]
+    D = np.zeros((4, 4))
+    for f, (fx, fy, yfx) in enumerate(fields):
+        D[:, f] = -rho0 * np.array([wd @ fy, wd @ (X * fy - yfx), -(wd @ (Z * fy)), wd @ fx])
+    return -rho0 * frame_loads(sys_, y_o, "volume"), D
 
 
 def add_water(sys_: PlateSystem, pool_mesh) -> PlateSystem:
@@ -369,7 +396,8 @@ def add_water(sys_: PlateSystem, pool_mesh) -> PlateSystem:
     sys_.C = C_full[free].tocsr()
     sys_.C_full = C_full
     sys_.fp_basis = fp
-    sys_.fs_basis = frame_loads(sys_, yo)[:, free]
+    fs_water, sys_.displaced = displaced_water(sys_, yo, zo)
+    sys_.fs_basis = (frame_loads(sys_, yo) + fs_water)[:, free]
     sys_.force_rows = force_rows
     sys_.has_water = True
     sys_.patterns["water"] = pattern
