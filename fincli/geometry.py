@@ -270,14 +270,11 @@ def _build_model(gmsh, case: Case, path: Path) -> None:
     mn = fld.add("Min")
     fld.setNumbers(mn, "FieldsList", [thr, const])
     fld.setAsBackgroundMesh(mn)
-    for opt in ("MeshSizeExtendFromBoundary", "MeshSizeFromPoints", "MeshSizeFromCurvature"):
-        gmsh.option.setNumber(f"Mesh.{opt}", 0)
+    sizes_from_fields_only(gmsh)
     gmsh.option.setNumber("Mesh.Algorithm", 6)
     gmsh.option.setNumber("Mesh.RandomSeed", 1)
     gmsh.model.mesh.generate(2)
-    gmsh.option.setNumber("Mesh.SaveAll", 0)
-    gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
-    gmsh.write(str(path))
+    write_msh(gmsh, path)
 
 
 def read_msh(path: str | Path, model: str = "2d", part: str = "fin"):
@@ -298,11 +295,24 @@ def read_msh(path: str | Path, model: str = "2d", part: str = "fin"):
             raise MeshError(f"cannot read mesh {path}: {exc}") from None
 
 
-def sorted_nodes(gmsh) -> tuple[np.ndarray, np.ndarray]:
-    """The open model's node tags, ascending, and their (x, y) coordinates."""
+def sorted_nodes(gmsh, dim: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """The open model's node tags, ascending, and their first `dim` coordinates."""
     tags, xyz, _ = gmsh.model.mesh.getNodes()
     order = np.argsort(tags)
-    return tags[order], xyz.reshape(-1, 3)[order, :2].copy()
+    return tags[order], xyz.reshape(-1, 3)[order, :dim].copy()
+
+
+def sizes_from_fields_only(gmsh) -> None:
+    """Element sizes from the background field alone, not from points, curvature or boundaries."""
+    for opt in ("MeshSizeExtendFromBoundary", "MeshSizeFromPoints", "MeshSizeFromCurvature"):
+        gmsh.option.setNumber(f"Mesh.{opt}", 0)
+
+
+def write_msh(gmsh, path) -> None:
+    """Write the physical groups' elements only, in MSH 4.1."""
+    gmsh.option.setNumber("Mesh.SaveAll", 0)
+    gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
+    gmsh.write(str(path))
 
 
 def compact(points: np.ndarray, cells: np.ndarray, edges: dict) -> tuple[np.ndarray, np.ndarray, dict]:

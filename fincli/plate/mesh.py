@@ -72,6 +72,8 @@ def covering(case: Case, pts: np.ndarray) -> list[tuple]:
 
 def build_model(gmsh, case: Case, path: Path) -> None:
     """Build the planform model, mesh it and write it to `path`."""
+    from ..geometry import sizes_from_fields_only, write_msh
+
     gmsh.model.add(case.name)
     occ = gmsh.model.occ
     outline = case.fin.planform.outline
@@ -137,8 +139,7 @@ def build_model(gmsh, case: Case, path: Path) -> None:
     h = case.mesh.fin_size
     gmsh.option.setNumber("Mesh.MeshSizeMin", h)
     gmsh.option.setNumber("Mesh.MeshSizeMax", h)
-    for opt in ("MeshSizeExtendFromBoundary", "MeshSizeFromPoints", "MeshSizeFromCurvature"):
-        gmsh.option.setNumber(f"Mesh.{opt}", 0)
+    sizes_from_fields_only(gmsh)
     gmsh.option.setNumber("Mesh.Algorithm", 8)               # Frontal-Delaunay for quads
     gmsh.option.setNumber("Mesh.RecombineAll", 1)
     gmsh.option.setNumber("Mesh.RecombinationAlgorithm", 3)  # Blossom, full quad
@@ -153,9 +154,7 @@ def build_model(gmsh, case: Case, path: Path) -> None:
         gmsh.option.setNumber("Mesh.RecombinationAlgorithm", 1)
         gmsh.option.setNumber("Mesh.SubdivisionAlgorithm", 1)
         gmsh.model.mesh.generate(2)
-    gmsh.option.setNumber("Mesh.SaveAll", 0)
-    gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
-    gmsh.write(str(path))
+    write_msh(gmsh, path)
 
 
 def read_model(gmsh, path) -> PlateMesh:

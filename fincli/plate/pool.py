@@ -77,6 +77,8 @@ def key_data(case: Case) -> dict:
 
 
 def build_model(gmsh, case: Case, path: Path) -> None:
+    from ..geometry import sizes_from_fields_only, write_msh
+
     gmsh.model.add(f"{case.name}-pool")
     occ = gmsh.model.occ
     L, H, W = case.pool.length, case.pool.depth, case.pool.width
@@ -143,24 +145,19 @@ def build_model(gmsh, case: Case, path: Path) -> None:
     fld.setNumbers(mn, "FieldsList", [graded(dist, ms.fin_size, ms.grading),
                                       graded(edge, ms.fin_size / r, ms.fin_size * (1 - 1 / r) / slope, ms.fin_size)])
     fld.setAsBackgroundMesh(mn)
-    for opt in ("MeshSizeExtendFromBoundary", "MeshSizeFromPoints", "MeshSizeFromCurvature"):
-        gmsh.option.setNumber(f"Mesh.{opt}", 0)
+    sizes_from_fields_only(gmsh)
     gmsh.option.setNumber("Mesh.Algorithm", 6)
     gmsh.option.setNumber("Mesh.Algorithm3D", 10)          # HXT: 5x Delaunay at these sizes (one thread: reproducible)
     gmsh.option.setNumber("Mesh.RandomSeed", 1)
     gmsh.model.mesh.generate(3)
-    gmsh.option.setNumber("Mesh.SaveAll", 0)
-    gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
-    gmsh.write(str(path))
+    write_msh(gmsh, path)
 
 
 def read_model(gmsh, path) -> PoolMesh:
-    from ..geometry import MeshError
+    from ..geometry import MeshError, compact, sorted_nodes
 
     gmsh.open(str(path))
-    tags, xyz, _ = gmsh.model.mesh.getNodes()
-    order = np.argsort(tags)
-    tags, points = tags[order], xyz.reshape(-1, 3)[order].copy()
+    tags, points = sorted_nodes(gmsh, dim=3)
     groups = {gmsh.model.getPhysicalName(d, t): (d, t) for d, t in gmsh.model.getPhysicalGroups()}
 
     def cells(name, dim, etype, n):
@@ -177,8 +174,6 @@ def read_model(gmsh, path) -> PoolMesh:
     faces = {s: cells(s, 2, 2, 3) for s in FACES}
     plate = cells("plate", 2, 2, 3)
     outline = cells("outline", 1, 1, 2)
-    from ..geometry import compact
-
     points, tets, rest = compact(points, tets, {**faces, "plate": plate, "outline": outline})
     plate, outline = rest.pop("plate"), rest.pop("outline")
     p = points[tets]
