@@ -433,7 +433,7 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
                 lines += [f"{c.name}: " + ", ".join(f"mode {i + 1} {k or '?'} ({fr:.3g} Hz)"
                                                       for i, k, fr in zip(idx, kinds, freqs)) + ".", "",
                           f"![{c.name} plate modes in {medium}]({name})", ""]
-    five = [c for c in cases if c.n_plies == 5 and "water" in c.modal]
+    five = [c for c in cases if c.model == "2d" and c.n_plies == 5 and "water" in c.modal]
     if five:
         lines += ["## Mode shapes in water (paper Fig. 2)", ""]
         for c in five:
