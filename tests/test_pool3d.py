@@ -1,0 +1,228 @@
+"""The 3D pool against independent values: the empty pool's modes, a disk's added mass, the
+2D limit, coupled against incompressible water; and the shipped 3D configs through the CLI."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+import scipy.sparse.linalg as sla
+
+from fincli import modal
+from fincli.config import ConfigError, parse_case, with_values
+from fincli.plate import reference as ref
+from fincli.runs import prepare
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS_3D = sorted((ROOT / "configs" / "3d").glob("[AB]-*L.yaml"))
+
+
+def fin(*args):
+    return subprocess.run([sys.executable, "-m", "fincli", *map(str, args)], capture_output=True, text=True,
+                          timeout=900)
+
+
+def test_empty_pool_modes_match_the_formula(tmp_path):
+    """A box 1.2 x 0.7 x 1.0 m, free top, rigid elsewhere, its H and Q assembled on the mesh
+    without the crack (the fin removed): the six lowest frequencies within 0.5 % of
+    (c0 / 2) sqrt((i / Lx)^2 + (j / Lz)^2 + ((2k + 1) / (2 H))^2)."""
+    from fincli.geometry import get_mesh
+    from fincli.plate.pool import Water, water_matrices
+
+    case = with_values(ref.disk_case(fin_size=0.035, edge_refine=1, edge_slope=1.0, far_size=0.035),
+                       {"pool.length": 1.2, "pool.depth": 0.7, "pool.width": 1.0})
+    pm, _ = get_mesh(case, tmp_path, part="pool")
+    whole = Water(pm.points, pm.tets, pm.faces, pm.plate, pm.plate, np.zeros(0, np.int64), 0.0)
+    H, Q = water_matrices(case, whole)[:2]
+    lam = np.sort(sla.eigsh(H.tocsc(), k=6, M=Q.tocsc(), sigma=0, return_eigenvectors=False))
+    f = np.sqrt(lam) / (2 * np.pi)
+    exact = ref.pool_frequencies(1.2, 1.0, 0.7, case.sound_speed, 6)
+    assert np.abs(f / exact - 1).max() < 5e-3, (f, exact)
+    assert np.all(f >= exact * (1 - 1e-9))       # P1 in the Rayleigh quotient: never below
+
+
+def _disk_error(tmp_path, **kw) -> float:
+    sys_ = prepare(ref.disk_case(**kw), tmp_path).system
+    return ref.rigid_added_mass(sys_) / ref.disk_added_mass(0.1) - 1
+
+
+def test_disk_added_mass_within_two_percent(tmp_path):
+    """A rigid disk, a = 0.1 m, broadside in a 1 m cube: within 2 % of 8 rho a^3 / 3, and closer
+    as the outline's elements shrink. The P1 jump falls to zero over the last element at the
+    outline, so the discrete disk is a strip ~ h_edge / 2 smaller: the error is negative and
+    linear in h_edge (bench/pool3d.py: -2.7, -1.6, -1.1 % at h_edge = a / 64, a / 128, a / 256,
+    Richardson limit -0.5 %, of which the 64-gon's area is -0.24 %)."""
+    coarse = _disk_error(tmp_path, fin_size=0.025, edge_refine=16, edge_slope=0.1)
+    fine = _disk_error(tmp_path, fin_size=0.025, edge_refine=32, edge_slope=0.1)
+    assert -0.02 < fine < 0, fine
+    assert coarse < fine, (coarse, fine)
+
+
+def test_disk_added_mass_converges_as_the_pool_grows(tmp_path):
+    """The same disk (a coarser mesh) in cubes of 0.6, 1, 2 m: the walls' effect, which falls
+    off as (a / distance)^3, shrinks: each change is less than a quarter of the one before."""
+    e = [_disk_error(tmp_path, box=b, fin_size=0.025, edge_refine=16, edge_slope=0.2) for b in (0.6, 1.0, 2.0)]
+    d1, d2 = e[0] - e[1], e[1] - e[2]
+    assert d1 > 0 and d2 > 0, e                 # closer walls (a rigid floor) add mass
+    assert d2 < 0.25 * d1, e
+
+
+def test_two_d_limit_of_the_wet_fin(tmp_path):
+    """A-2L as a 0.1 m wide strip in cylindrical bending between rigid front and back walls
+    that touch its sides, against the 2D model's A-2L (default mesh, converged to 0.03 %): wet f1
+    converges from above as the outline's layer is refined, to within 1 % at edge_refine 32.
+    The 3D plate is a surface of no thickness in the water; the 2D fin is a body 5.8 mm thick,
+    whose added mass is ~1 % larger (rectangular sections against the flat plate) and its wet f1
+    ~0.5 % lower: the 3D value's limit lies that much above the 2D one (in vacuum the two agree
+    to 1.4e-4)."""
+    from fincli.config import load_case
+
+    sys2 = prepare(load_case(ROOT / "configs" / "A-2L.yaml"), tmp_path / "2d").system
+    f2 = modal.solve(sys2, "water", 1).frequency[0]
+    err = []
+    for r, slope in ((8, 0.3), (16, 0.15), (32, 0.1)):
+        sys3 = prepare(ref.strip_case([(0.8, 0), (0.6, 90)], 0.1, 0.025, r, slope), tmp_path / "3d").system
+        err.append(modal.solve(sys3, "water", 1).frequency[0] / f2 - 1)
+    assert err[0] > err[1] > err[2] > 0, err
+    assert err[2] < 0.01, err
+
+
+STIFF = {"materials.ply.micromechanics.fiber.E": 38e12, "materials.ply.micromechanics.matrix.E": 3.45e12}
+
+
+def test_rigid_plate_in_heave_has_the_lift_of_its_displaced_water(tmp_path):
+    """A 3D fin 1000 times stiffer than the ply, heave only: the pool is carried rigidly with the
+    ankle, so the pressure jumps nowhere and the lift is that of the water the plate's volume
+    displaces, rho0 V h''(t) (the 2D model's test, in N). A surface without the displaced-water
+    term would have no lift at all."""
+    from fincli import reduced
+
+    case = with_values(ref.strip_case([(0.8, 0), (0.6, 90)], 0.1, 0.05, 8, 0.3),
+                       {**STIFF, "dynamic.kinematics.pitch_amplitude": 0.0})
+    s = prepare(case, tmp_path).system
+    out = reduced.run(s, duration=1 / 0.225, time_step=1 / 0.225 / 200)[0]
+    volume = 0.1 * (0.6 * 5.8e-3 + 0.2 * 2.9e-3)                      # 0.1 m wide, two plies
+    h2 = reduced.Motion.of(case.dynamic.kinematics).heave(out["time"], 2)
+    want = 1000.0 * volume * h2
+    rms = np.sqrt(np.mean((out["lift"] - want) ** 2)) / np.sqrt(np.mean(want ** 2))
+    assert rms < 1e-6, rms
+    assert np.abs(out["side_force"]).max() < 1e-3 * np.abs(want).max()
+
+
+def test_two_d_limit_of_the_frame_loads(tmp_path):
+    """The strip of the 2D-limit test under each frame field held steady (the quasi-static load
+    of `fin dynamic`), lift and pitching moment per metre of span against the 2D model's: the
+    heave field (ey) to 1e-3, which only the displaced water carries; the centrifugal field
+    (rad), the largest, within 4 % (the edges' convergence, as for wet f1). The pitch
+    acceleration field (rot), which is not a gradient, is left out: there the 2D fin's
+    thickness also changes the flow round it (lift 1.01 N/m in 2D, 1.47 in 3D)."""
+    from fincli.config import load_case
+
+    def per_field(s, rows, span, direct=None):
+        out = []
+        for f in range(4):
+            u, p = modal.static_response(s, s.fs_basis[f], s.fp_basis[f])
+            r = np.array([s.force_rows[i] @ p for i in rows])
+            if direct is not None:
+                r = r + direct[:2, f]
+            out.append(r / span)
+        return np.array(out)
+
+    s3 = prepare(ref.strip_case([(0.8, 0), (0.6, 90)], 0.1, 0.025, 16, 0.15), tmp_path / "3d").system
+    s2 = prepare(load_case(ROOT / "configs" / "A-2L.yaml"), tmp_path / "2d").system
+    three = per_field(s3, (0, 1), 0.1, s3.displaced)        # 3D rows: R_y, M_z, M_x
+    two = per_field(s2, (1, 2), 1.0)                       # 2D rows: R_x, R_y, M_z
+    assert np.abs(three[1] / two[1] - 1).max() < 1e-3, (three[1], two[1])
+    assert np.abs(three[3] / two[3] - 1).max() < 0.04, (three[3], two[3])
+
+
+@pytest.fixture(scope="module")
+def coarse_a4(tmp_path_factory):
+    from fincli.config import load_case
+
+    case = load_case(ROOT / "configs" / "3d" / "A-4L.yaml", {"mesh": {"fin_size": 0.05, "far_size": 0.3}})
+    return prepare(case, tmp_path_factory.mktemp("a4")).system
+
+
+def test_coupled_water_matches_incompressible_added_mass(coarse_a4):
+    """The fin's first four wet modes with water of c0 = 1450 m/s and with c0 -> infinity (the
+    added mass C H^-1 C^T) within 0.1 %: at 1 Hz the pool is far below its own modes."""
+    w = modal.solve(coarse_a4, "water", 6)
+    inc = modal.solve(coarse_a4, "water-incompressible", 4)
+    fin_modes = w.frequency[w.fin_energy_fraction > 0.5][:4]
+    assert len(fin_modes) == 4
+    assert np.abs(fin_modes / inc.frequency - 1).max() < 1e-3, (fin_modes, inc.frequency)
+
+
+def test_amg_and_lu_water_solves_agree(tmp_path):
+    """water.solver: amg (conjugate gradients, smoothed-aggregation multigrid) gives the disk's
+    added mass of the LU within 1e-8."""
+    lu = _disk_error(tmp_path, fin_size=0.05, edge_refine=8, edge_slope=0.3, solver="lu")
+    amg = _disk_error(tmp_path, fin_size=0.05, edge_refine=8, edge_slope=0.3, solver="amg")
+    assert abs(lu - amg) < 1e-8, (lu, amg)
+
+
+@pytest.mark.parametrize("config", CONFIGS_3D, ids=[c.stem for c in CONFIGS_3D])
+def test_shipped_3d_config_smoke_runs(tmp_path, config):
+    """Every shipped 3D config: `fin modal` in vacuum and water and a short `fin dynamic` on a
+    coarse mesh, into one file; fin modes lower in water; forces in N, moments in N m."""
+    coarse = ["--fin-size", 0.05, "--far-size", 0.3, "--mesh-dir", tmp_path / "meshes"]
+    out = tmp_path / f"{config.stem}.h5"
+    r = fin("modal", config, "-o", out, *coarse)
+    assert r.returncode == 0, r.stderr
+    assert "wet/dry ratio of f1" in r.stdout
+    r = fin("dynamic", config, "-o", out, "--duration", 0.5, *coarse)
+    assert r.returncode == 0, r.stderr
+    assert "solver: reduced" in r.stdout and "side force" in r.stdout
+    with h5py.File(out) as f:
+        assert f.attrs["complete"]
+        v, w = f["modal/vacuum/frequency"][()], f["modal/water/frequency"][()]
+        fin_w = w[f["modal/water/fin_energy_fraction"][()] > 0.5]
+        assert len(fin_w) >= 4 and np.all(fin_w < v[:len(fin_w)])
+        d = f["dynamic"]
+        assert d.attrs["error_estimate"] < d.attrs["tolerance"]
+        assert d["lift"].attrs["units"] == "N" and d["moment"].attrs["units"] == "N m"
+        assert len(d["lift"]) == 51 and np.all(np.isfinite(d["lift"][()]))
+        # A planform and a stack symmetric about the fin's axis: side force and roll are the
+        # mesh's asymmetry only (on this 50 mm mesh up to 1.6e-4 of the lift and 1.1e-3 of the
+        # moment; 2e-6 of the lift on the shipped 20 mm mesh).
+        assert np.abs(d["side_force"][()]).max() < 1e-3 * np.abs(d["lift"][()]).max()
+        assert np.abs(d["roll_moment"][()]).max() < 1e-2 * np.abs(d["moment"][()]).max()
+
+
+def test_3d_report_sets_2d_and_3d_side_by_side(tmp_path):
+    """fin report of a 2D and a 3D A-4L result: the table of wet f1 in 2D and 3D with the
+    paper's 3D figure, the 3D wet mode pictures, the forces figure of the 3D run."""
+    coarse3 = ["--fin-size", 0.05, "--far-size", 0.3, "--mesh-dir", tmp_path / "m"]
+    a3, a2 = tmp_path / "A-4L-3d.h5", tmp_path / "A-4L.h5"
+    for args in (("modal", ROOT / "configs" / "3d" / "A-4L.yaml", "-o", a3, *coarse3),
+                 ("dynamic", ROOT / "configs" / "3d" / "A-4L.yaml", "-o", a3, "--duration", 0.5, *coarse3),
+                 ("modal", ROOT / "configs" / "A-4L.yaml", "-o", a2, "--fin-size", 5.8e-3 / 4, "--far-size", 0.3,
+                  "--mesh-dir", tmp_path / "m")):
+        r = fin(*args)
+        assert r.returncode == 0, r.stderr
+    r = fin("report", a2, a3, "-o", tmp_path / "rep")
+    assert r.returncode == 0, r.stderr
+    text = (tmp_path / "rep" / "README.md").read_text()
+    row = next(line for line in text.splitlines() if "7.74 / 1.13" in line)
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[0] == "A-4L" and len(cells) == 9, row
+    f2, f3 = float(cells[2]), float(cells[5])           # wet f1 in 2D and 3D [Hz], both near 0.6
+    assert 0.3 < f2 < 1.2 and 0.3 < f3 < 1.2, row
+    for png in ("plate_modes_A-4L-3d.png", "plate_modes_A-4L-3d_water.png", "forces_A-3d.png"):
+        assert (tmp_path / "rep" / png).stat().st_size > 10_000, png
+
+
+@pytest.mark.parametrize("text,key,words", [
+    ("fin:\n  layers:\n    - {length: 0.8}\nmesh: {edge_refine: 16}\n", "mesh.edge_refine", "model: 3d"),
+    ("fin:\n  layers:\n    - {length: 0.8}\nmesh: {edge_slope: 0.1}\n", "mesh.edge_slope", "model: 3d"),
+    ("model: 3d\nfin:\n  planform: {outline: [[0, -0.1], [0, 0.1], [0.8, 0.1], [0.8, -0.1]]}\n"
+     "  layers:\n    - {length: 0.8}\nmesh: {edge_refine: 0.5}\n", "mesh.edge_refine", "at least 1"),
+    ("fin:\n  layers:\n    - {length: 0.8}\nwater: {solver: cholesky}\n", "water.solver", "lu"),
+])
+def test_pool_config_errors(text, key, words):
+    with pytest.raises(ConfigError) as e:
+        parse_case(text)
+    assert e.value.key == key and words in e.value.message, str(e.value)
