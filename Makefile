@@ -6,7 +6,7 @@ CASES  := A-2L A-3L A-4L A-5L B-2L B-3L B-4L B-5L
 SRC    := $(wildcard fincli/*.py fincli/fem/*.py)
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup test study results bench clean
+.PHONY: setup test study study-3d results bench clean
 .DELETE_ON_ERROR:
 
 $(STAMP): pyproject.toml
@@ -34,13 +34,26 @@ results/%.h5: configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
 report/README.md: $(CASES:%=results/%.h5) | $(STAMP)
 	$(BIN)/fin report $^ -o report
 
-## Phase timings of the solvers, the reduced dynamic solver against the full one, a fit, a sweep.
+## The seed layups in 3D (configs/3d): wet modes and 10 s dynamics, then a report beside the 2D ones.
+study-3d: report-3d/README.md
+
+SRC3D  := $(SRC) $(wildcard fincli/plate/*.py)
+
+results/3d/%-3d.h5: configs/3d/%.yaml configs/3d/base.yaml $(SRC3D) | $(STAMP)
+	$(BIN)/fin modal $< -o $@
+	$(BIN)/fin dynamic $< -o $@
+
+report-3d/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) | $(STAMP)
+	$(BIN)/fin report $^ -o report-3d
+
+## Phase timings of the solvers, the reduced dynamic solver against the full one, a fit, a sweep, the 3D plate and pool.
 bench: $(STAMP)
 	$(BIN)/python bench/bench.py
 	$(BIN)/python bench/reduced.py
 	$(BIN)/python bench/fit.py
 	$(BIN)/python bench/study.py
 	$(BIN)/python bench/plate.py
+	$(BIN)/python bench/pool3d.py
 
 clean:
-	rm -rf results report meshes/*.msh meshes/*.key meshes/*.npz
+	rm -rf results report report-3d meshes/*.msh meshes/*.key meshes/*.npz
