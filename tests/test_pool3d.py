@@ -156,6 +156,33 @@ def test_coupled_water_matches_incompressible_added_mass(coarse_a4):
     assert np.abs(fin_modes / inc.frequency - 1).max() < 1e-3, (fin_modes, inc.frequency)
 
 
+def test_absorbing_faces_in_3d(tmp_path):
+    """Four absorbing side faces of the 3D pool: their face mass sums to their area (B is it over
+    rho0 c0, on the pressure dofs off the free top); the fin's wet
+    modes (0.6-8 Hz, wavelengths of 200 m and more in a 5 m pool) barely radiate: frequencies
+    of the rigid pool's to 1e-4, damping ratios in [0, 1e-4]."""
+    from fincli.config import load_case
+
+    cfg = ROOT / "configs" / "3d" / "A-2L.yaml"
+    coarse = {"mesh": {"fin_size": 0.05, "far_size": 0.3}}
+    sides = {"left": "absorbing", "right": "absorbing", "front": "absorbing", "back": "absorbing"}
+    case = load_case(cfg, {**coarse, "pool": {"boundaries": sides}})
+    s = prepare(case, tmp_path).system
+    from fincli.fem import assembly as asm
+    from fincli.plate.pool import face_mass
+
+    P, w = case.pool, s.water
+    area = 2 * P.depth * (P.length + P.width)
+    every = asm.reduced_numbering(len(w.points), np.arange(len(w.points)))     # the top's nodes too
+    B = face_mass(w.points, np.concatenate([w.faces[k] for k in sides]), 1.0, every)
+    assert B.sum() == pytest.approx(area, rel=1e-12)
+    assert s.B.shape == (s.n_p, s.n_p) and s.B.sum() < area / (case.water_density * case.sound_speed)
+    damped = modal.solve(s, "water", 4)
+    rigid = modal.solve(prepare(load_case(cfg, coarse), tmp_path).system, "water", 4)
+    assert np.abs(damped.frequency / rigid.frequency - 1).max() < 1e-4
+    assert np.all(damped.damping_ratio >= 0) and damped.damping_ratio.max() < 1e-4, damped.damping_ratio
+
+
 def test_amg_and_lu_water_solves_agree(tmp_path):
     """water.solver: amg (conjugate gradients, smoothed-aggregation multigrid) gives the disk's
     added mass of the LU within 1e-8."""
