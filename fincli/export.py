@@ -46,19 +46,22 @@ def export(result: str | Path, out_dir: str | Path) -> list[Path]:
             fin_pts = m["fin_nodes"][()]
             fin_cells = [("quad", m["fin_elements"][()])]
             ply = m["fin_element_region"][()]
+            has_p = "water_points" in m               # the pool's tetrahedra, the plate's nodes doubled
+            if has_p:
+                w_pts, w_cells = m["water_points"][()], [("tetra", m["water_tets"][()])]
         else:
             fin_pts = _pad3(m["fin_nodes"][()])
             fin_cells = [("triangle6", m["fin_elements"][()])]
             ply = m["fin_element_ply"][()]
-        has_p = "pressure_nodes" in m
-        if has_p:
-            pn = m["pressure_nodes"][()]
-            pts = m["points"][()]
-            wtri = m["triangles"][()][m["region"][()] == 0]
-            remap = -np.ones(len(pts), np.int64)
-            remap[pn] = np.arange(len(pn))
-            w_pts = _pad3(pts[pn])
-            w_cells = [("triangle", remap[wtri])]
+            has_p = "pressure_nodes" in m
+            if has_p:
+                pn = m["pressure_nodes"][()]
+                pts = m["points"][()]
+                wtri = m["triangles"][()][m["region"][()] == 0]
+                remap = -np.ones(len(pts), np.int64)
+                remap[pn] = np.arange(len(pn))
+                w_pts = _pad3(pts[pn])
+                w_cells = [("triangle", remap[wtri])]
 
         def write_pair(stem, u, p):
             files = []

@@ -221,7 +221,8 @@ def test_shipped_3d_config_smoke_runs(tmp_path, config):
 
 def test_3d_report_sets_2d_and_3d_side_by_side(tmp_path):
     """fin report of a 2D and a 3D A-4L result: the table of wet f1 in 2D and 3D with the
-    paper's 3D figure, the 3D wet mode pictures, the forces figure of the 3D run."""
+    paper's 3D figure, the 3D wet mode pictures, the forces figure of the 3D run; fin export
+    of the 3D result with the pool's pressure on its tetrahedra."""
     coarse3 = ["--fin-size", 0.05, "--far-size", 0.3, "--mesh-dir", tmp_path / "m"]
     a3, a2 = tmp_path / "A-4L-3d.h5", tmp_path / "A-4L.h5"
     for args in (("modal", ROOT / "configs" / "3d" / "A-4L.yaml", "-o", a3, *coarse3),
@@ -230,6 +231,15 @@ def test_3d_report_sets_2d_and_3d_side_by_side(tmp_path):
                   "--mesh-dir", tmp_path / "m")):
         r = fin(*args)
         assert r.returncode == 0, r.stderr
+    r = fin("export", a3, "-o", tmp_path / "vtk")
+    assert r.returncode == 0, r.stderr
+    import meshio
+
+    with h5py.File(a3) as f:
+        p1 = f["modal/water/p"][0]
+    v = meshio.read(tmp_path / "vtk" / "A-4L-3d_water_mode_00001_water.vtu")
+    assert v.cells[0].type == "tetra" and np.array_equal(v.point_data["pressure [Pa]"], p1)
+    assert (tmp_path / "vtk" / "A-4L-3d_dynamic_water.pvd").exists()
     r = fin("report", a2, a3, "-o", tmp_path / "rep")
     assert r.returncode == 0, r.stderr
     text = (tmp_path / "rep" / "README.md").read_text()
