@@ -89,6 +89,27 @@ def test_two_d_limit_of_the_wet_fin(tmp_path):
     assert err[2] < 0.01, err
 
 
+def test_two_d_limit_of_the_dynamics(tmp_path):
+    """The strip's 10 s heave + pitch run against the 2D model's A-2L (per metre of span): the
+    lift, moment and tip peaks approach the 2D ones as the edges refine, within 8 % at
+    edge_refine 16 (-10.0, -6.8, -5.3 % at 8, 16, 32: bench/pool3d.py). The peaks are set by the
+    centrifugal load at twice the kick frequency, 0.45 Hz against wet f1 0.58 Hz, where the
+    response magnifies f1's edge error threefold."""
+    from fincli import reduced
+    from fincli.config import load_case
+
+    def peaks(s, span):
+        out = reduced.run(s)[0]
+        return np.array([np.abs(out["lift"]).max() / span, np.abs(out["moment"]).max() / span,
+                         np.abs(out["tip_displacement"][:, 1]).max()])
+
+    two = peaks(prepare(load_case(ROOT / "configs" / "A-2L.yaml"), tmp_path / "2d").system, 1.0)
+    err = [peaks(prepare(ref.strip_case([(0.8, 0), (0.6, 90)], 0.1, 0.025, r, sl), tmp_path / "3d").system, 0.1)
+           / two - 1 for r, sl in ((8, 0.3), (16, 0.15))]
+    assert np.all(err[0] < err[1]) and np.all(err[1] < 0), err
+    assert np.abs(err[1]).max() < 0.08, err
+
+
 STIFF = {"materials.ply.micromechanics.fiber.E": 38e12, "materials.ply.micromechanics.matrix.E": 3.45e12}
 
 
