@@ -315,6 +315,31 @@ def write_msh(gmsh, path) -> None:
     gmsh.write(str(path))
 
 
+# gmsh element types: number of nodes
+NODES_OF = {1: 2, 2: 3, 3: 4, 4: 4}          # line, triangle, quadrilateral, tetrahedron
+ELEMENT_NAMES = {1: "line", 2: "triangle", 3: "quadrilateral", 4: "tetrahedron"}
+
+
+def physical_groups(gmsh) -> dict:
+    """The open model's physical groups: name -> (dim, tag)."""
+    return {gmsh.model.getPhysicalName(d, t): (d, t) for d, t in gmsh.model.getPhysicalGroups()}
+
+
+def group_cells(gmsh, groups: dict, name: str, etype: int, tags: np.ndarray, path) -> np.ndarray:
+    """The elements of physical group `name`, (k, nodes) as indices into the sorted node `tags`;
+    any element of another type than `etype` is a MeshError naming the file and the group."""
+    d, g = groups[name]
+    n = NODES_OF[etype]
+    out = []
+    for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):
+        for et, en in zip(*gmsh.model.mesh.getElements(d, ent)[::2]):
+            if et != etype:
+                raise MeshError(f"{path}: {name} has elements of gmsh type {et}, "
+                                f"not only {ELEMENT_NAMES[etype]}s")
+            out.append(np.searchsorted(tags, en).reshape(-1, n))
+    return np.concatenate(out).astype(np.int64) if out else np.zeros((0, n), np.int64)
+
+
 def compact(points: np.ndarray, cells: np.ndarray, edges: dict) -> tuple[np.ndarray, np.ndarray, dict]:
     """Keep only the points that cells use, numbered compactly (cells and edges renumbered)."""
     used = np.unique(cells)
@@ -326,37 +351,13 @@ def compact(points: np.ndarray, cells: np.ndarray, edges: dict) -> tuple[np.ndar
 def _read_model(gmsh, path) -> Mesh:
     gmsh.open(str(path))
     tags, points = sorted_nodes(gmsh)
-
-    def index(node_tags):
-        return np.searchsorted(tags, node_tags)
-
-    groups = {gmsh.model.getPhysicalName(d, t): (d, t) for d, t in gmsh.model.getPhysicalGroups()}
-    tris, region = [], []
+    groups = physical_groups(gmsh)
     n_plies = sum(1 for k in groups if k.startswith("ply"))
-    for r, name in enumerate(["water"] + [f"ply{i}" for i in range(1, n_plies + 1)]):
-        d, g = groups[name]
-        for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):
-            etypes, _, enodes = gmsh.model.mesh.getElements(2, ent)
-            for et, en in zip(etypes, enodes):
-                if et != 2:
-                    raise MeshError(f"{path}: unexpected element type {et}")
-                tri = index(en).reshape(-1, 3)
-                tris.append(tri)
-                region.append(np.full(len(tri), r))
-    edges = {}
-    for name in ["clamp", "wetted", *SIDES]:
-        d, g = groups[name]
-        segs = []
-        for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):
-            etypes, _, enodes = gmsh.model.mesh.getElements(1, ent)
-            for et, en in zip(etypes, enodes):
-                if et != 1:
-                    raise MeshError(f"{path}: unexpected boundary element type {et}")
-                segs.append(index(en).reshape(-1, 2))
-        edges[name] = np.concatenate(segs) if segs else np.zeros((0, 2), int)
-
-    triangles = np.concatenate(tris).astype(np.int64)
-    region = np.concatenate(region).astype(np.int64)
+    tris = [group_cells(gmsh, groups, name, 2, tags, path)
+            for name in ["water"] + [f"ply{i}" for i in range(1, n_plies + 1)]]
+    region = np.concatenate([np.full(len(t), r, np.int64) for r, t in enumerate(tris)])
+    triangles = np.concatenate(tris)
+    edges = {name: group_cells(gmsh, groups, name, 1, tags, path) for name in ["clamp", "wetted", *SIDES]}
     points, triangles, edges = compact(points, triangles, edges)
     # Counter-clockwise orientation.
     p = points[triangles]

@@ -158,38 +158,19 @@ def build_model(gmsh, case: Case, path: Path) -> None:
 
 
 def read_model(gmsh, path) -> PlateMesh:
-    from ..geometry import MeshError, compact, sorted_nodes
+    from ..geometry import compact, group_cells, physical_groups, sorted_nodes
 
     gmsh.open(str(path))
     tags, points = sorted_nodes(gmsh)
-    groups = {gmsh.model.getPhysicalName(d, t): (d, t) for d, t in gmsh.model.getPhysicalGroups()}
-    quads, region, regions = [], [], []
+    groups = physical_groups(gmsh)
     names = sorted((n for n in groups if n.startswith("region")), key=lambda n: int(n[6:n.index(":")]))
-    for i, name in enumerate(names):
-        plies = name.split(":", 1)[1]
-        regions.append(tuple(int(k) for k in plies.split("-")))
-        d, g = groups[name]
-        for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):
-            etypes, _, enodes = gmsh.model.mesh.getElements(2, ent)
-            for et, en in zip(etypes, enodes):
-                if et != 3:
-                    raise MeshError(f"{path}: the planform mesh has elements of type {et}, not only quadrilaterals")
-                q = np.searchsorted(tags, en).reshape(-1, 4)
-                quads.append(q)
-                region.append(np.full(len(q), i))
-    edges = {}
-    for name in ("root", "tip", "boundary"):
-        if name not in groups:               # a planform with a pointed tip has no tip edge
-            edges[name] = np.zeros((0, 2), np.int64)
-            continue
-        d, g = groups[name]
-        segs = []
-        for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):
-            for et, en in zip(*gmsh.model.mesh.getElements(1, ent)[::2]):
-                segs.append(np.searchsorted(tags, en).reshape(-1, 2))
-        edges[name] = np.concatenate(segs) if segs else np.zeros((0, 2), int)
-    quads = np.concatenate(quads).astype(np.int64)
-    region = np.concatenate(region).astype(np.int64)
+    regions = [tuple(int(k) for k in name.split(":", 1)[1].split("-")) for name in names]
+    per_region = [group_cells(gmsh, groups, name, 3, tags, path) for name in names]
+    region = np.concatenate([np.full(len(q), i, np.int64) for i, q in enumerate(per_region)])
+    quads = np.concatenate(per_region)
+    # a planform with a pointed tip has no tip edge
+    edges = {name: group_cells(gmsh, groups, name, 1, tags, path) if name in groups else np.zeros((0, 2), np.int64)
+             for name in ("root", "tip", "boundary")}
     points, quads, edges = compact(points, quads, edges)
     p = points[quads]
     area2 = ((p[:, 2, 0] - p[:, 0, 0]) * (p[:, 3, 1] - p[:, 1, 1]) - (p[:, 3, 0] - p[:, 1, 0]) * (p[:, 2, 1] - p[:, 0, 1]))

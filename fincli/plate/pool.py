@@ -154,26 +154,19 @@ def build_model(gmsh, case: Case, path: Path) -> None:
 
 
 def read_model(gmsh, path) -> PoolMesh:
-    from ..geometry import MeshError, compact, sorted_nodes
+    from ..geometry import compact, group_cells, physical_groups, sorted_nodes
 
     gmsh.open(str(path))
     tags, points = sorted_nodes(gmsh, dim=3)
-    groups = {gmsh.model.getPhysicalName(d, t): (d, t) for d, t in gmsh.model.getPhysicalGroups()}
+    groups = physical_groups(gmsh)
 
-    def cells(name, dim, etype, n):
-        d, g = groups[name]
-        out = []
-        for ent in gmsh.model.getEntitiesForPhysicalGroup(d, g):
-            for et, en in zip(*gmsh.model.mesh.getElements(dim, ent)[::2]):
-                if et != etype:
-                    raise MeshError(f"{path}: unexpected element type {et} in {name}")
-                out.append(np.searchsorted(tags, en).reshape(-1, n))
-        return np.concatenate(out) if out else np.zeros((0, n), np.int64)
+    def cells(name, etype):
+        return group_cells(gmsh, groups, name, etype, tags, path)
 
-    tets = cells("water", 3, 4, 4)
-    faces = {s: cells(s, 2, 2, 3) for s in FACES}
-    plate = cells("plate", 2, 2, 3)
-    outline = cells("outline", 1, 1, 2)
+    tets = cells("water", 4)
+    faces = {s: cells(s, 2) for s in FACES}
+    plate = cells("plate", 2)
+    outline = cells("outline", 1)
     points, tets, rest = compact(points, tets, {**faces, "plate": plate, "outline": outline})
     plate, outline = rest.pop("plate"), rest.pop("outline")
     p = points[tets]
