@@ -204,6 +204,24 @@ def test_absorbing_faces_in_3d(tmp_path):
     assert np.all(damped.damping_ratio >= 0) and damped.damping_ratio.max() < 1e-4, damped.damping_ratio
 
 
+def test_reduced_3d_dynamics_against_every_dof(coarse_a4):
+    """The coarse A-4L plate's 0.5 s run on the reduced model against the full coupled system
+    stepped on every dof by the 2D integrator (`dynamic.run`, whose three force rows are here
+    the plate's linear R_y, M_z, M_x): the linear outputs within 1e-4 of each series' peak."""
+    from fincli import dynamic as dyn
+    from fincli import reduced
+
+    red = reduced.run(coarse_a4, duration=0.5)[0]
+    full = dyn.run(coarse_a4, duration=0.5)[0]
+    c = dyn.Motion.of(coarse_a4.case.dynamic.kinematics).load_coefficients(red["time"])
+    water = c.T @ coarse_a4.displaced.T                   # the displaced water's part, from c(t)
+    pairs = [(red["lift"] - water[:, 0], -full["thrust"]), (red["moment"] - water[:, 1], full["lift"]),
+             (red["roll_moment"] - water[:, 2], full["moment"]),
+             (red["tip_displacement"][:, 1], full["tip_displacement"][:, 1])]
+    for a, b in pairs:
+        assert np.abs(a - b).max() < 1e-4 * np.abs(b).max()
+
+
 def test_amg_and_lu_water_solves_agree(tmp_path):
     """water.solver: amg (conjugate gradients, smoothed-aggregation multigrid) gives the disk's
     added mass of the LU within 1e-8."""
