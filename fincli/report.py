@@ -348,8 +348,10 @@ def two_d_and_three_d(cases: list[ResultCase], paper: dict) -> list[str]:
     def f1(c, medium):
         return float(_fin_modes(c, medium)[0]) if c is not None and medium in c.modal else None
 
-    def cell(v, digits=3):
-        return f"{v:.{digits}g}" if v is not None else "–"
+    def cell(v, digits=3):          # three significant digits, trailing zeros kept: 5.10, 0.615, 22.7
+        if v is None:
+            return "–"
+        return f"{v:.{max(0, digits - 1 - int(np.floor(np.log10(abs(v)))))}f}" if v else "0"
 
     lines = ["## 2D strip and 3D plate: f1 in vacuum and in water", "",
              "f1 [Hz]. The 2D model is a strip of the fin in plane strain, its water a 2D pool; the 3D model the "
