@@ -127,10 +127,10 @@ def build_model(gmsh, case: Case, path: Path) -> None:
     fld.setNumbers(dist, "SurfacesList", plates)
     # At the plate's free edges the jump falls to zero as sqrt(distance), where P1 falls
     # linearly over the last element: an element of size h there loses the plate a strip of
-    # ~h/2 (a disk's added mass 18 % low at h = a/8). Elements edge_refine times smaller
-    # there, growing by edge_slope per unit distance back to fin_size; the slope bounds the
-    # error of the graded layer (bench/pool3d.py: a disk's added mass -3.2 % at slope 0.15,
-    # +0.2 % at 0.1, edge_refine 32 at both).
+    # ~h/2 (a disk's added mass 13 % low at h = a/16). Elements edge_refine times smaller
+    # there, growing by edge_slope per unit distance back to fin_size; the added mass then
+    # converges from below, linearly in the edge element (bench/pool3d.py: a disk's -2.7,
+    # -1.6, -1.1 % at h = a/64, a/128, a/256, slope 0.1).
     # Only the free edges: along a pool wall the plate is closed by the wall (no jump to zero).
     free_edges = []
     for t in sorted(outline):
