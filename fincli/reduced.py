@@ -765,8 +765,8 @@ def run(sys_: System, duration: float | None = None, time_step: float | None = N
     rows, groups, quad = output_spec(sys_)
     direct = None
     if getattr(sys_, "displaced", None) is not None:     # 3D: the plate's displaced water on
-        direct = np.zeros((2 + sum(len(r) for r in rows[1:]) + len(quad["S"]), 4))   # (R_y, M_z, M_x, R_x)
-        direct[2:6] = sys_.displaced
+        direct = np.zeros((sum(len(r) for r in rows) + len(quad["S"]), 4))   # outputs x fields
+        direct[2:6] = sys_.displaced        # the rows R_y, M_z, M_x (linear) and R_x (first quadratic)
     problem = Problem.of(motion.load_coefficients, motion.load_coefficient_rates, dt, n_steps, par, start, direct)
     basis, krylov, ch = build(model, rows, groups, problem, tolerance, status=status, quadratic=quad)
     tm["basis and choice"] = time.perf_counter() - t1

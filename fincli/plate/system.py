@@ -312,6 +312,13 @@ def solve_static(sys_: PlateSystem, tip_force=(0.0, -10.0), pressure: float = 0.
 
 # ----------------------------------------------------------------------------- in the pool
 
+def _stack_moments(sys_: PlateSystem, moments: str, n_points: int) -> np.ndarray:
+    """The stack's `inertia` (I0, I1, I2) or `volume` (V0, V1, V2) moments at the plate's
+    quadrature points (`pool.plate_points`, the same number per quad): (3, n_points)."""
+    per_quad = n_points // len(sys_.mesh.quads)
+    return np.array([getattr(lam, moments) for lam in sys_.laminates])[np.repeat(sys_.mesh.region, per_quad)].T
+
+
 def frame_loads(sys_: PlateSystem, y_o: float, moments: str = "inertia") -> np.ndarray:
     """f_s = int rho F . u of the four frame fields on every plate dof, (4, nn * 5). Through the
     thickness (y = y_p + zeta, Y = y - y_O = Yp + zeta) with the stack's I0, I1, I2:
@@ -322,8 +329,7 @@ def frame_loads(sys_: PlateSystem, y_o: float, moments: str = "inertia") -> np.n
 
     xr, yp, _ = placement(sys_.case)
     xz, wd, nodes, N, _, _ = plate_points(sys_)
-    I = np.array([getattr(lam, moments) for lam in sys_.laminates])[np.repeat(sys_.mesh.region, len(wd) // len(sys_.mesh.quads))]
-    I0, I1, I2 = I[:, 0], I[:, 1], I[:, 2]
+    I0, I1, I2 = _stack_moments(sys_, moments, len(wd))
     X = xr + xz[:, 0] - sys_.case.fin.pivot[0]
     Yp = yp - y_o
     one, zero = np.ones_like(X), np.zeros_like(X)
@@ -354,8 +360,7 @@ def displaced_water(sys_: PlateSystem, y_o: float, z_o: float) -> tuple[np.ndarr
     rho0 = sys_.case.water_density
     xr, yp, zc = placement(sys_.case)
     xz, wd, _, _, _, _ = plate_points(sys_)
-    V = np.array([lam.volume for lam in sys_.laminates])[np.repeat(sys_.mesh.region, len(wd) // len(sys_.mesh.quads))]
-    V0, V1, V2 = V[:, 0], V[:, 1], V[:, 2]
+    V0, V1, V2 = _stack_moments(sys_, "volume", len(wd))
     X, Z, Yp = xr + xz[:, 0] - sys_.case.fin.pivot[0], zc + xz[:, 1] - z_o, yp - y_o
     iY, iYY = Yp * V0 + V1, Yp ** 2 * V0 + 2 * Yp * V1 + V2      # int Y, int Y^2 through the stack
     zero = np.zeros_like(X)
