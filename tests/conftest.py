@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import functools
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -12,6 +14,24 @@ from fincli.geometry import build_mesh
 from fincli.system import assemble
 
 SEED_LENGTHS = [0.8, 0.6, 0.5, 0.4, 0.3]
+
+
+def fin(*args, cwd=None, timeout=600):
+    """The `fin` command as a user runs it, in a process of its own."""
+    return subprocess.run([sys.executable, "-m", "fincli", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=timeout)
+
+
+def modal_then_dynamic(config, out, options, duration=0.5):
+    """`fin modal` then a short `fin dynamic` of a config into one file, both with `options`;
+    checks that both succeed and print their summaries, returns the dynamic run's result."""
+    r = fin("modal", config, "-o", out, *options)
+    assert r.returncode == 0, r.stderr
+    assert "wet/dry ratio of f1" in r.stdout
+    r = fin("dynamic", config, "-o", out, "--duration", duration, *options)
+    assert r.returncode == 0, r.stderr
+    assert "solver: reduced" in r.stdout
+    return r
 
 
 def case_text(layers, extra: str = "") -> str:

@@ -1,21 +1,15 @@
 """The `fin` command as a user runs it: exit codes, messages, files."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
 
+from conftest import fin, modal_then_dynamic
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = sorted((ROOT / "configs").glob("[AB]-*L.yaml"))
-
-
-def fin(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "fincli", *map(str, args)], capture_output=True,
-                          text=True, cwd=cwd, timeout=600)
-
 
 ONE_PLY = "fin:\n  layers:\n    - {length: 0.8, angle: 90}\nmodal: {modes: 4, media: [vacuum]}\n"
 
@@ -122,12 +116,7 @@ def test_shipped_config_smoke_runs(tmp_path, config):
     n = len(yaml.safe_load(config.read_text())["fin"]["layers"])
     coarse = ["--fin-size", 5.8e-3 / n, "--far-size", 0.3, "--mesh-dir", tmp_path / "meshes"]
     out = tmp_path / f"{config.stem}.h5"
-    r = fin("modal", config, "-o", out, *coarse)
-    assert r.returncode == 0, r.stderr
-    assert "wet/dry ratio of f1" in r.stdout
-    r = fin("dynamic", config, "-o", out, "--duration", 0.5, *coarse)
-    assert r.returncode == 0, r.stderr
-    assert "solver: reduced" in r.stdout
+    modal_then_dynamic(config, out, coarse)
     full = tmp_path / f"{config.stem}.full.h5"
     r = fin("dynamic", config, "-o", full, "--duration", 0.5, "--solver", "full", *coarse)
     assert r.returncode == 0, r.stderr

@@ -8,10 +8,11 @@ import errno
 import hashlib
 import os
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+
+from conftest import fin
 
 SMALL = """fin:
   layers:
@@ -20,11 +21,6 @@ mesh: {far_size: 0.4}
 modal: {modes: 2, media: [vacuum]}
 dynamic: {duration: 0.5}
 """
-
-
-def fin(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "fincli", *map(str, args)], capture_output=True,
-                          text=True, cwd=cwd, timeout=600)
 
 
 def digest(p: Path) -> str:

@@ -1,7 +1,5 @@
 """The 3D fin (a laminated MITC4 plate) against exact and accurate values (issue: 3D plate)."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import h5py
@@ -16,6 +14,8 @@ from fincli.plate import element as el
 from fincli.plate import mesh as pm
 from fincli.plate.laminate import isotropic, laminate
 from fincli.plate.system import BX, BZ, UX, UZ, W, assemble, load_vector, solve_static
+
+from conftest import fin
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -165,9 +165,6 @@ def test_shipped_3d_config_runs_modal_static_export_and_report(tmp_path):
     """configs/3d/A-3L.yaml on a coarser mesh: fin modal, fin static, fin show, fin export,
     fin report; the deflection pictures tell bending from torsion."""
     import meshio
-
-    def fin(*args):
-        return subprocess.run([sys.executable, "-m", "fincli", *map(str, args)], capture_output=True, text=True)
 
     cfg = ROOT / "configs" / "3d" / "A-3L.yaml"
     out = tmp_path / "r.h5"

@@ -1,8 +1,6 @@
 """The 3D pool against independent values: the empty pool's modes, a disk's added mass, the
 2D limit, coupled against incompressible water; and the shipped 3D configs through the CLI."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import h5py
@@ -15,13 +13,10 @@ from fincli.config import ConfigError, parse_case, with_values
 from fincli.plate import reference as ref
 from fincli.runs import prepare
 
+from conftest import fin, modal_then_dynamic
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS_3D = sorted((ROOT / "configs" / "3d").glob("[AB]-*L.yaml"))
-
-
-def fin(*args):
-    return subprocess.run([sys.executable, "-m", "fincli", *map(str, args)], capture_output=True, text=True,
-                          timeout=900)
 
 
 def test_empty_pool_modes_match_the_formula(tmp_path):
@@ -236,12 +231,8 @@ def test_shipped_3d_config_smoke_runs(tmp_path, config):
     coarse mesh, into one file; fin modes lower in water; forces in N, moments in N m."""
     coarse = ["--fin-size", 0.05, "--far-size", 0.3, "--mesh-dir", tmp_path / "meshes"]
     out = tmp_path / f"{config.stem}.h5"
-    r = fin("modal", config, "-o", out, *coarse)
-    assert r.returncode == 0, r.stderr
-    assert "wet/dry ratio of f1" in r.stdout
-    r = fin("dynamic", config, "-o", out, "--duration", 0.5, *coarse)
-    assert r.returncode == 0, r.stderr
-    assert "solver: reduced" in r.stdout and "side force" in r.stdout
+    r = modal_then_dynamic(config, out, coarse)
+    assert "side force" in r.stdout
     with h5py.File(out) as f:
         assert f.attrs["complete"]
         v, w = f["modal/vacuum/frequency"][()], f["modal/water/frequency"][()]

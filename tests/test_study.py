@@ -17,6 +17,8 @@ import pandas as pd
 import pytest
 import yaml
 
+from conftest import fin
+
 BASE = """name: sw
 fin:
   layers:
@@ -41,11 +43,6 @@ vary:
   fin.layers[1].angle: [0, 45, 90]
 analyses: [modal, dynamic]
 """
-
-
-def fin(*args, cwd=None, timeout=600):
-    return subprocess.run([sys.executable, "-m", "fincli", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=timeout)
 
 
 @pytest.fixture
