@@ -126,6 +126,20 @@ def _rigid_stream(motion, dt, c=C, n_terms=16):
     return Stream(st, sh, Pose(motion, np.zeros(2)), np.zeros(2), U, RHO, dt)
 
 
+def test_free_wake_equals_the_prescribed_one_at_small_amplitude(stiff):
+    """A free wake (convected by the stream and the velocity the sheet and the wake induce) runs,
+    and at a small heave (0.01 c, k = 1, three cycles) its lift amplitude and mean thrust are the
+    prescribed wake's within 1e-4 (measured: 5e-5 and 3e-5): the induced velocities are of the
+    order of the heave's, and they move the wake by a small fraction of its own spacing."""
+    pre, a_pre, case = kick(stiff, 1.0, 0.01 * C, cycles=3)
+    free, a_free, _ = kick(stiff, 1.0, 0.01 * C, cycles=3, wake="free")
+    assert a_free["wake"] == "free" and a_pre["wake"] == "prescribed"
+    f = case.dynamic.kinematics.frequency
+    assert abs(phasor(free, "lift", f) / phasor(pre, "lift", f) - 1) < 1e-4
+    assert a_free["mean_thrust"] == pytest.approx(a_pre["mean_thrust"], rel=1e-4)
+    assert not np.allclose(free["frames"][-1]["wake"], pre["frames"][-1]["wake"], rtol=0, atol=1e-9)
+
+
 def test_sudden_start_against_wagner_and_the_steady_slope():
     """A plate started at 1 deg: its lift over the first ten chords of travel within 2 % of
     Wagner's (measured: 0.1 % from 0.5 semichords on), and lift / phi(s) at 40 semichords within

@@ -233,6 +233,29 @@ def test_slender_plates_swim_as_lighthills_elongated_body():
     assert np.all(np.abs(2 * r[2] - r[1] - 1) < 0.02), r
 
 
+def test_free_wake_equals_the_prescribed_one_at_small_amplitude():
+    """The lattice's free wake (its rows moved by the stream and the velocity the rings and the
+    wake induce) runs, and for a rigid rectangle of aspect ratio 4 heaving 0.01 c at k = 0.5 its
+    lift amplitude, mean thrust and power are the prescribed wake's within 1e-3 (measured: 8e-5,
+    8e-5, 1e-4)."""
+    c, U, rho, k, h = 1.0, 1.0, 1000.0, 0.5, 0.01
+    f = k * U / (np.pi * c)
+    w, spc = 2 * np.pi * f, 32
+
+    def run(free):
+        L = Lattice.of(rectangle(4), 4, 8)
+        s = s3.Stream3D(s3.rigid(L), L, Motion(0.0, h * c, 0.0, w), np.zeros(3), np.zeros(3), U, rho, 1 / (f * spc),
+                        free_wake=free)
+        out = [s.step() for _ in range(3 * spc)][-spc:]
+        t = np.array([o["time"] for o in out])
+        lift = abs(2 * np.mean(np.array([o["lift"] for o in out]) * np.exp(-1j * w * t)))
+        return np.array([lift, np.mean([o["thrust"] for o in out]), np.mean([o["power"] for o in out])]), s
+
+    (pre, s_pre), (free, s_free) = run(False), run(True)
+    assert free == pytest.approx(pre, rel=1e-3)
+    assert np.abs(s_free.wake_pts[1:] - s_pre.wake_pts[1:]).max() > 1e-6      # the free wake did move
+
+
 def test_sudden_start_approaches_wagner():
     """Plates of aspect ratio 8 to 64 started at 1 deg: lift / (pi rho U^2 c alpha) per span at 2,
     5 and 10 semichords of travel, extrapolated to infinite span, within 2 % of Wagner's

@@ -213,7 +213,7 @@ class Stream:
         """The sheet's and the wake's velocity at wake points (the sheet as smoothed point vortices
         of its load points' gamma ds, at the geometry of the step before)."""
         t = self.n * self.dt
-        v = induced(points, self.wake.centres, self.wake.strength, self.wake.delta) if len(self.wake) else 0.0
+        v = induced(points, self.wake.centres, self.wake.strength, self.wake.delta)
         if self.a is not None:
             Xq = self.points(self.sheet.s_q, t)
             v = v + induced(points, Xq, (self.sheet.gamma_q @ self.a) * self.sheet.ds_q, self.wake.delta)
