@@ -392,7 +392,7 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
         case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size},
                                         swim={"speed": speed, "cycles": cycles, "steps_per_cycle": steps_per_cycle,
                                               "wake": wake}))
-        from .swim import kick
+        from .swim import kick, regime_line
 
         out = output or case.output_path
         k = kick(case)
@@ -407,6 +407,9 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
 
         r = run_swim(case, out, mesh_dir, progress=progress, status=_status, warn=_warn, check_steps=check_steps)
         typer.echo(format_swim_summary(case.name, r["attrs"], of(case).units))
+        line = regime_line(r["attrs"], of(case).units)
+        if line:
+            _warn(line)
         w = large_deflection_warning(r["swim"]["histories"]["tip_displacement"][r["swim"]["last_cycle"]],
                                      case.fin.length)
         if w:

@@ -743,13 +743,18 @@ def figure_swim_curves(curves: list[dict], out: Path) -> str:
     return name
 
 
+def _rank_key(value: float) -> tuple:
+    """Largest first, a NaN (no efficiency: a drag, or power from the water) last."""
+    return (not np.isfinite(value), -value if np.isfinite(value) else 0.0)
+
+
 def _swim_ranking(group: list[ResultCase], out: Path) -> list[str]:
     """One model's cases ranked by efficiency and by net thrust, the best one's wake and GIF."""
     F, P = group[0].swim["units"]["thrust"], group[0].swim["units"]["power"]
     lines = [f"| rank | case | efficiency | net efficiency | net thrust [{F}] | thrust [{F}] | friction [{F}] | "
              f"power [{P}] | C_T | St | k | tip peak [mm] | peak incidence [deg] |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    by_eta = sorted(group, key=lambda c: -c.swim["attrs"]["efficiency"])
+    by_eta = sorted(group, key=lambda c: _rank_key(c.swim["attrs"]["efficiency"]))
     for i, c in enumerate(by_eta):
         a = c.swim["attrs"]
         flag = " (beyond small displacements)" if a["tip_peak"] > LARGE_DEFLECTION * c.fin_length else ""

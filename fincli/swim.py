@@ -16,7 +16,9 @@ power, and the efficiency a swimmer gets for them.
   travels); the last cycle is reported.
 - Friction: the ITTC-1957 line on both faces, D = C_f rho U^2 c, C_f = 0.075 / (log10 Re - 2)^2
   with Re = U c / nu; net thrust = thrust - D.
-- Efficiency eta = mean(T) U / mean(P) (Froude's, with the inviscid thrust); Strouhal St =
+- Efficiency eta = mean(T) U / mean(P) (Froude's, with the inviscid thrust), defined where the
+  mean thrust and the mean power are both positive (NaN otherwise: `regime` says drag or
+  harvesting); Strouhal St =
   f A / U, A the tip's peak-to-peak excursion across the stream over the last cycle; reduced
   frequency k = pi f c / U; C_T = mean(T) / (rho U^2 c / 2), C_P = mean(P) / (rho U^3 c / 2).
 """
@@ -309,8 +311,9 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
         "mean_power": P, "mean_lift": hist["lift"][sel].mean(), "mean_moment": hist["moment"][sel].mean(),
         "lift_rms": float(np.sqrt(np.mean(hist["lift"][sel] ** 2))),
         "moment_rms": float(np.sqrt(np.mean(hist["moment"][sel] ** 2))),
-        "efficiency": T * U / P if P != 0 else math.nan,
-        "net_efficiency": (T - D) * U / P if P != 0 else math.nan,
+        "efficiency": propulsive_efficiency(T, P, U),
+        "net_efficiency": propulsive_efficiency(T - D, P, U),
+        "regime": regime(T, P),
         "thrust_coefficient": T / q, "power_coefficient": P / (q * U), "friction_coefficient": Cf,
         "strouhal": f * A / U, "reduced_frequency": math.pi * f * c / U, "tip_excursion": A,
         "tip_peak": float(np.abs(tips[sel, 1]).max()), "wake_through_fin": through,
@@ -328,6 +331,32 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
             attrs[f"{extra}_peak"] = float(np.abs(hist[extra][sel]).max())
     out = {"histories": hist, "last_cycle": sel, "frames": frames, "trailing_edge_y": te, "series": fl.series}
     return out, attrs, tm
+
+
+def propulsive_efficiency(thrust: float, power: float, speed: float) -> float:
+    """Froude's efficiency T U / P, defined only where the fin makes thrust (T > 0) for a power the
+    ankle gives (P > 0); NaN elsewhere: a fin that makes drag, or one the water drives (energy
+    harvesting), has no propulsive efficiency, and the ratio of two negatives is no efficiency."""
+    return thrust * speed / power if thrust > 0 and power > 0 else math.nan
+
+
+def regime(thrust: float, power: float) -> str:
+    """`propulsion` (T > 0, P > 0), `drag` (the fin makes drag for the power it takes: T <= 0 < P)
+    or `harvesting` (the water does work on the ankle: P <= 0)."""
+    return "harvesting" if power <= 0 else ("propulsion" if thrust > 0 else "drag")
+
+
+def regime_line(attrs: dict, units: dict) -> str | None:
+    """One line that names a swim's regime when it is not propulsion, with its mean thrust and
+    power (None for propulsion)."""
+    T, P, F, W = attrs["mean_thrust"], attrs["mean_power"], units["force"], units["power"]
+    if attrs["regime"] == "drag":
+        return (f"the fin makes drag: mean thrust {T:.4g} {F} for a mean power of {P:.4g} {W}; it has no "
+                "propulsive efficiency (NaN)")
+    if attrs["regime"] == "harvesting":
+        return (f"the water drives the ankle: mean power {P:.4g} {W} (the fin takes energy from the stream), mean "
+                f"thrust {T:.4g} {F}; it has no propulsive efficiency (NaN)")
+    return None
 
 
 def _change(a, b) -> float:

@@ -140,6 +140,17 @@ def test_free_wake_equals_the_prescribed_one_at_small_amplitude(stiff):
     assert not np.allclose(free["frames"][-1]["wake"], pre["frames"][-1]["wake"], rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize("T, P, regime", [(2.0, 4.0, "propulsion"), (-1.0, 4.0, "drag"), (-1.0, -4.0, "harvesting"),
+                                           (1.0, -4.0, "harvesting"), (0.0, 4.0, "drag")])
+def test_an_efficiency_only_for_thrust_from_the_ankles_power(T, P, regime):
+    """Froude's T U / P is the propulsive efficiency only where the fin makes thrust for power the
+    ankle gives; a drag (T <= 0) or power from the water (P <= 0) has none (NaN), and the regime
+    is named."""
+    eta = swim.propulsive_efficiency(T, P, 1.5)
+    assert swim.regime(T, P) == regime
+    assert (eta == pytest.approx(T * 1.5 / P)) if regime == "propulsion" else np.isnan(eta)
+
+
 def test_sudden_start_against_wagner_and_the_steady_slope():
     """A plate started at 1 deg: its lift over the first ten chords of travel within 2 % of
     Wagner's (measured: 0.1 % from 0.5 semichords on), and lift / phi(s) at 40 semichords within
@@ -271,7 +282,12 @@ def test_swim_command_writes_the_swim_beside_the_modes(tmp_path):
         off = g["wake/offsets"][()]
         assert off[-1] == len(g["wake/strengths"]) and np.all(np.diff(off) > 0)
         a = g.attrs
-        assert a["efficiency"] == pytest.approx(a["mean_thrust"] * 1.5 / a["mean_power"])
+        # At 1.5 m/s this kick makes drag and the water drives the ankle (T < 0, P < 0): T U / P of
+        # the two negatives (1.17) is no efficiency, and none is given.
+        assert a["mean_thrust"] < 0 and a["mean_power"] < 0 and a["regime"] == "harvesting"
+        assert np.isnan(a["efficiency"]) and np.isnan(a["net_efficiency"])
+    assert "warning: the water drives the ankle: mean power -" in r.stderr
+    assert "no propulsive efficiency (NaN)" in r.stderr
     assert "swim at 1.5 m/s" in fin("show", out).stdout
     r = fin("export", out, "-o", tmp_path / "vtk")
     assert r.returncode == 0 and "swim" in r.stdout, r.stderr

@@ -36,7 +36,7 @@ METRICS = {
     "swim_thrust": ("N/m", "swim", "fin swim: mean thrust over the last cycle (the leading-edge suction included)"),
     "swim_net_thrust": ("N/m", "swim", "fin swim: mean thrust less the skin friction"),
     "swim_power": ("W/m", "swim", "fin swim: mean power the fin gives the water (the ankle's)"),
-    "swim_efficiency": ("1", "swim", "fin swim: mean thrust x speed / mean power"),
+    "swim_efficiency": ("1", "swim", "fin swim: mean thrust x speed / mean power where both are positive, else NaN (a drag, or power from the water)"),
     "strouhal": ("1", "swim", "fin swim: kick frequency x the tip's peak-to-peak excursion / speed"),
     "swim_tip_peak": ("m", "swim", "fin swim: the tip's largest elastic deflection over the last cycle"),
     "mass": ("kg/m", None, "fin mass per metre of span"),
