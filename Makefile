@@ -17,9 +17,12 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-## The test suite (unit, physics and the shipped configs' smoke runs).
+## The test suite (unit, physics and the shipped configs' smoke runs), over the cores with
+## pytest-xdist, one BLAS thread a worker (the workers fill the cores), the 15 slowest tests
+## listed at the end.
+TEST_JOBS ?= 2
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist load --durations=15
 
 ## The seed study: every case's modal and dynamic analysis in the pool and its swim in a
 ## stream, the swim studies of one layup of each family over the kick frequency, then the report.
