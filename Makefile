@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 CASES  := A-2L A-3L A-4L A-5L B-2L B-3L B-4L B-5L
-SRC    := $(wildcard fincli/*.py fincli/fem/*.py fincli/flow/*.py fincli/meshing/*.py)
+SRC    := $(wildcard fincli/*.py fincli/fem/*.py fincli/flow/*.py fincli/meshing/*.py fincli/strip/*.py)
 STAMP  := $(VENV)/.installed
 
 .PHONY: setup test study study-3d results bench clean

@@ -55,7 +55,7 @@ def one_level(scale: float, steps: int) -> dict:
     from fincli import modal
     from fincli.config import load_case
     from fincli.geometry import build_mesh, get_mesh
-    from fincli.system import assemble
+    from fincli.strip.system import assemble
 
     base = load_case(CONFIG)
     case = load_case(CONFIG, {"mesh": {"fin_size": base.mesh.fin_size * scale}})

@@ -64,7 +64,7 @@ def linear_theory():
 
     from fincli.config import parse_case
     from fincli.geometry import build_mesh
-    from fincli.system import assemble
+    from fincli.strip.system import assemble
 
     case = parse_case(STIFF, "<stiff>")
     s = assemble(case, build_mesh(case), water=False)

@@ -2,7 +2,7 @@
 units, mesh figure, the stream of `fin swim`). The one place that knows the concrete models;
 the runs, the writers and the command line ask it and never test which model a case has.
 
-    2d   the strip of `system`: the ply stack in plane strain or stress, P2 in a 2D pool (P1)
+    2d   the strip of `strip.system`: the ply stack in plane strain or stress, P2 in a 2D pool (P1)
     3d   the plate of `plate.system`: MITC4 with its planform and laminates, in a 3D pool
          (`plate.pool`, P1 tetrahedra, the pressure doubled across the plate)
 """
@@ -13,7 +13,7 @@ from .model import Kind
 
 
 def _strip() -> Kind:
-    from . import system
+    from .strip import system
     from .meshing import strip
 
     def figure(mesh, path, title=""):

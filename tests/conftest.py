@@ -11,7 +11,7 @@ import pytest
 
 from fincli.config import parse_case
 from fincli.geometry import build_mesh
-from fincli.system import assemble
+from fincli.strip.system import assemble
 
 SEED_LENGTHS = [0.8, 0.6, 0.5, 0.4, 0.3]
 

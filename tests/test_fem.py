@@ -7,7 +7,7 @@ import scipy.sparse as sp
 
 from fincli.fem import assembly as asm
 from fincli.fem.elements import p2_nodes, p2_shape
-from fincli.system import assemble
+from fincli.strip.system import assemble
 from fincli.geometry import build_mesh
 
 from conftest import make_case

@@ -12,7 +12,7 @@ import yaml
 from fincli import fit
 from fincli.config import load_case
 from fincli.geometry import build_mesh
-from fincli.system import assemble
+from fincli.strip.system import assemble
 
 TRUTH = {"E1": 24.18e9, "E2": 7.5912e9, "density": 1650.0}
 MATERIAL = """materials:

@@ -6,7 +6,7 @@ import pytest
 from fincli import modal
 from fincli.config import parse_case
 from fincli.geometry import build_mesh
-from fincli.system import assemble
+from fincli.strip.system import assemble
 from fincli.materials import plane_matrix
 
 from conftest import beam_frequencies, built

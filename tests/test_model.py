@@ -18,7 +18,7 @@ from conftest import fin
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "fincli"
 SOLVERS = ("fincli.modal", "fincli.dynamic", "fincli.reduced", "fincli.static", "fincli.fit")
-CONCRETE = ("fincli.system", "fincli.plate", "fincli.models")
+CONCRETE = ("fincli.strip", "fincli.plate", "fincli.models")
 # Where a test of the model's kind may stand: the config check, the registry, and the readers
 # of result files (a file says its model in /mesh's `model` attribute).
 KIND_TESTS_ALLOWED = ("fincli.config", "fincli.models", "fincli.report", "fincli.export", "fincli.results")

@@ -11,7 +11,7 @@ from fincli import static
 from fincli.config import ConfigError, parse_case
 from fincli.geometry import build_mesh
 from fincli.materials import plane_matrix
-from fincli.system import assemble
+from fincli.strip.system import assemble
 
 
 def beam(case):

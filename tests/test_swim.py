@@ -16,7 +16,7 @@ from fincli.flow.sheet import Sheet
 from fincli.flow.stream2d import Pose, Stream, Structure
 from fincli.flow.stream3d import Held
 from fincli.geometry import build_mesh
-from fincli.system import assemble
+from fincli.strip.system import assemble
 
 from conftest import fin
 

@@ -21,15 +21,15 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from . import model
-from .config import Case
-from .fem import assembly as asm
-from .fem import ordering
-from .fem.elements import affine_jacobians, gauss_line, inverse_2x2, p2_edge_shape, p2_nodes, p2_shape, unique_inverse
-from .frame import field_loads, field_values
-from .materials import plane_matrix
-from .meshing.strip import Mesh
-from .model import G, Outputs, PoolWater, StaticResult
+from .. import model
+from ..config import Case
+from ..fem import assembly as asm
+from ..fem import ordering
+from ..fem.elements import affine_jacobians, gauss_line, inverse_2x2, p2_edge_shape, p2_nodes, p2_shape, unique_inverse
+from ..frame import field_loads, field_values
+from ..materials import plane_matrix
+from ..meshing.strip import Mesh
+from ..model import G, Outputs, PoolWater, StaticResult
 
 
 @dataclass
