@@ -30,6 +30,10 @@ MESH_CHECK = typer.Option(None, "--mesh-check/--no-mesh-check",
                           help="Also solve with every element size divided by mesh_check.refine and report the "
                                "relative changes (default: mesh_check.enabled).")
 MESH_CHECK_REFINE = typer.Option(None, "--mesh-check-refine", help="Override mesh_check.refine (> 1).")
+DEFLECTION = typer.Option(None, "--deflection", help="small (the linear structure) or large (large displacements "
+                                                     "and rotations, small strains); default: fin.deflection (small).")
+POOL_DEFLECTION = typer.Option(None, "--deflection", help="small only: the pool model stays linear (fin static and "
+                                                          "fin swim take large).")
 
 
 class Terminated(BaseException):
@@ -238,6 +242,7 @@ def modal_cmd(config: Path = typer.Argument(..., help="YAML case file."),
               output: Optional[Path] = OUTPUT, mesh_dir: str = MESH_DIR,
               fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE,
               mesh_check: Optional[bool] = MESH_CHECK, mesh_check_refine: Optional[float] = MESH_CHECK_REFINE,
+              deflection: Optional[str] = POOL_DEFLECTION,
               timings: bool = typer.Option(False, "--timings", help="Print phase timings.")):
     """Natural frequencies and mode shapes in vacuum and in water."""
     with guard():
@@ -245,7 +250,7 @@ def modal_cmd(config: Path = typer.Argument(..., help="YAML case file."),
         from .runs import run_modal
 
         media = None if medium is None else (list(MEDIA) if medium == "all" else [medium])
-        case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size},
+        case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size}, fin={"deflection": deflection},
                                         modal={"media": media, "modes": modes},
                                         mesh_check={"enabled": mesh_check, "refine": mesh_check_refine}))
         out = output or case.output_path
@@ -272,13 +277,14 @@ def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                     None, "--tolerance", help="Reduced solver: output error aimed at, relative to each series' peak."),
                 fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE,
                 mesh_check: Optional[bool] = MESH_CHECK, mesh_check_refine: Optional[float] = MESH_CHECK_REFINE,
+                deflection: Optional[str] = POOL_DEFLECTION,
                 timings: bool = typer.Option(False, "--timings", help="Print phase timings.")):
     """Heave + pitch response in the ankle's frame: thrust, lift and moment histories."""
     with guard():
         from .dynamic import large_deflection_warning
         from .runs import run_dynamic
 
-        case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size},
+        case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size}, fin={"deflection": deflection},
                                         dynamic={"duration": duration, "time_step": time_step,
                                                  "save_every": save_every, "solver": solver,
                                                  "tolerance": tolerance},
@@ -466,6 +472,7 @@ def static_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                    None, "--tip-moment", help="Tip moment about the span axis: N m per metre in 2D, N m in 3D."),
                pressure: Optional[float] = typer.Option(None, "--pressure", help="Pressure on the top face, in Pa."),
                gravity: Optional[bool] = typer.Option(None, "--gravity/--no-gravity", help="The fin's own weight."),
+               deflection: Optional[str] = DEFLECTION,
                fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE,
                timings: bool = typer.Option(False, "--timings", help="Print phase timings.")):
     """The fin clamped at its root, in air, under a tip force, a pressure or its weight (a bench test)."""
@@ -479,7 +486,7 @@ def static_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                 force = [float(v) for v in tip_force.split(",")]
             except ValueError:
                 force = tip_force          # the config check names the key
-        case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size},
+        case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size}, fin={"deflection": deflection},
                                         static={"tip_force": force, "tip_moment": tip_moment,
                                                 "pressure": pressure, "gravity": gravity}))
         out = output or case.output_path
@@ -487,7 +494,7 @@ def static_cmd(config: Path = typer.Argument(..., help="YAML case file."),
         units = of(case).units
         typer.echo(f"{case.name}: {len(case.fin.layers)} plies, static: tip force {list(st.tip_force)} {units['force']}, "
                    f"tip moment {st.tip_moment:g} {units['moment']}, pressure {st.pressure:g} Pa, "
-                   f"gravity {'on' if st.gravity else 'off'}", err=True)
+                   f"gravity {'on' if st.gravity else 'off'}; {case.fin.deflection} deflection", err=True)
         r = run_static(case, out, mesh_dir, status=_status, warn=_warn)
         for line in r["result"].summary:
             typer.echo(line)

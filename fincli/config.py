@@ -38,6 +38,7 @@ DEFAULTS: dict[str, Any] = {
         "root": "center",
         "pivot": "root-mid",
         "planform": None,
+        "deflection": "small",
         "layers": None,
     },
     "materials": {
@@ -126,12 +127,16 @@ class Planform:
         return 0.5 * abs(sum(x0 * z1 - x1 * z0 for (x0, z0), (x1, z1) in zip(P, P[1:] + P[:1])))
 
 
+DEFLECTIONS = ("small", "large")
+
+
 @dataclass(frozen=True)
 class Fin:
     layers: tuple[Ply, ...]
     root: tuple[float, float]    # bottom-left corner of ply 1 [m]
     pivot: tuple[float, float]   # ankle O [m]
     planform: Planform | None = None   # 3D
+    deflection: str = "small"    # small: the linear structure; large: large displacements and rotations
 
     @property
     def height(self) -> float:
@@ -783,7 +788,7 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
 
     return Case(
         name=name, source=source, model=model,
-        fin=Fin(tuple(plies), (x0, y0), pivot, planform),
+        fin=Fin(tuple(plies), (x0, y0), pivot, planform, ck.choice(f["deflection"], "fin.deflection", DEFLECTIONS)),
         materials=materials, section=section, water_density=rho0, sound_speed=c0, water_solver=water_solver,
         pool=Pool(L, H, bounds, W), mesh=MeshSizes(fin_size, far, grading, edge_refine, edge_slope, far_slope),
         mesh_check=mesh_check, swim=swim, water_viscosity=nu,

@@ -262,13 +262,20 @@ def cycle_summary(time_: np.ndarray, series: dict, frequency: float) -> dict:
 
 
 LARGE_DEFLECTION = 0.2  # tip deflection / fin length beyond which the linear model is doubtful
+SMALL_DEFLECTION = 0.1  # fin static and fin swim with deflection: small warn beyond this, and name large
 
 
-def large_deflection_warning(tip: np.ndarray, fin_length: float) -> str | None:
-    """A sentence when the tip (nt, 2) moves more than LARGE_DEFLECTION of the fin length."""
-    peak = float(np.abs(tip[:, 1]).max())
-    if peak <= LARGE_DEFLECTION * fin_length:
+def large_deflection_warning(tip: np.ndarray, fin_length: float, limit: float = LARGE_DEFLECTION,
+                             remedy: bool = False) -> str | None:
+    """A sentence when the tip (nt, 2) moves more than `limit` of the fin length; remedy: name
+    `--deflection large` (fin static and fin swim, which have it)."""
+    peak = float(np.abs(np.atleast_2d(tip)[:, 1]).max())
+    if peak <= limit * fin_length:
         return None
+    if remedy:
+        return (f"the tip deflects by {peak:.3g} m, {100 * peak / fin_length:.0f} % of the fin length: beyond the "
+                "small-displacement range of the linear structure (fin.deflection: small); run with "
+                "--deflection large")
     return (f"the tip deflects by {peak:.3g} m, {100 * peak / fin_length:.0f} % of the fin length: "
             "beyond the small-displacement range of this linear model (a resonance? compare the wet "
             "frequencies with the kinematic frequency and its double)")

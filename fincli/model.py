@@ -240,6 +240,12 @@ class System:
         """The result of `static_solve`, read in the model's terms."""
         raise NotImplementedError
 
+    def static_large(self, tip_force, pressure: float, gravity: bool, tip_moment: float, loads: dict,
+                     status=None) -> StaticResult:
+        """`fin static` under large displacements and rotations (`fin.deflection: large`): the
+        dead tip force and weight, the pressure and tip moment following the fin."""
+        raise NotImplementedError
+
     def set_constants(self, case) -> None:
         """K, M and the weight load again for the ply constants of `case` (same mesh and
         supports); the shared factors are dropped."""

@@ -89,11 +89,21 @@ def _space(output, needed: int, warn) -> None:
         warn(msg)
 
 
+def linear_only(case: Case, what: str) -> None:
+    """The pool model stays linear: `fin.deflection: large` is refused, with why and where to go."""
+    if case.fin.deflection == "large":
+        raise ConfigError(case.source, "fin.deflection", f"large: {what} stays linear (the pool's water is meshed "
+                                                         "around the undeformed fin, and its modes are small "
+                                                         "vibrations); fin static and fin swim take large "
+                                                         "deflection (--deflection small here)")
+
+
 def run_modal(case: Case, media: tuple[str, ...], modes: int, output: str | Path,
               mesh_dir: str | Path = "meshes", status=None, warn=None, prepared: Prepared | None = None) -> dict:
     """Eigen-solve each medium and write /modal/<medium> (and /mesh, /config) to `output`.
     `prepared`: the case's system already made (a study runs modal and dynamic on one)."""
     say = status or (lambda msg: None)
+    linear_only(case, "fin modal")
     needs_water = any(m != "vacuum" for m in media)
     files.check_writable(output)
     say("meshing and assembling")
@@ -133,6 +143,7 @@ def run_dynamic(case: Case, output: str | Path, mesh_dir: str | Path = "meshes",
     a closed pool (no free side) has no reduced model and is solved on the full one."""
     say = status or (lambda msg: None)
     warn = warn or (lambda msg: None)
+    linear_only(case, "fin dynamic's pool model")
     files.check_writable(output)
     say("meshing and assembling")
     prep = prepared or prepare(case, mesh_dir, water=True)
@@ -270,8 +281,13 @@ def run_static(case: Case, output: str | Path, mesh_dir: str | Path = "meshes", 
     _space(output, estimate_size(prep.system, modes=1, media=("vacuum",), old=output), warn)
     say("solving")
     t0 = time.perf_counter()
-    res = stat.solve(prep.system, None, st.tip_force, st.pressure, st.gravity, st.tip_moment)
+    res = stat.solve(prep.system, None, st.tip_force, st.pressure, st.gravity, st.tip_moment, status=say)
     prep.timings["solve"] = time.perf_counter() - t0
+    if case.fin.deflection == "small" and warn:
+        w = dyn.large_deflection_warning(np.atleast_2d(res.tip_displacement[[0, 1]]), case.fin.length,
+                                         dyn.SMALL_DEFLECTION, remedy=True)
+        if w:
+            warn(w)
     with ResultWriter(output, case) as w:
         w.mesh(prep.system)
         w.static(res)

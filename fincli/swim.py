@@ -242,6 +242,10 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
     f = kin.frequency
     if f <= 0:
         raise SwimError("fin swim needs a kick: dynamic.kinematics.frequency must be above 0")
+    if case.fin.deflection == "large":
+        from .config import ConfigError
+
+        raise ConfigError(case.source, "fin.deflection", "large is not yet available in fin swim")
     spc = steps or steps_per_cycle(case, U)
     fixed_cycles = cycles or sw.cycles
     rho = case.water_density

@@ -239,6 +239,13 @@ class PlateSystem(model.System):
     def static_result(self, u: np.ndarray, r: np.ndarray, f: np.ndarray, loads: dict) -> StaticResult:
         return static_result(self, u, r, f, loads)
 
+    def static_large(self, tip_force=(0.0, 0.0), pressure: float = 0.0, gravity: bool = False,
+                     tip_moment: float = 0.0, loads: dict | None = None, status=None) -> StaticResult:
+        from ..config import ConfigError
+
+        raise ConfigError(self.case.source, "fin.deflection", "large is not yet available for the 3D plate "
+                                                              "(model: 3d); the 2D strip has it")
+
     def set_constants(self, case: Case) -> None:
         """K, M (on the free dofs and on every dof) and the laminates of `case`'s constants."""
         new = assemble(case, self.mesh, self.fixed)

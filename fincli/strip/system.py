@@ -204,6 +204,24 @@ class StripSystem(model.System):
     def static_result(self, u: np.ndarray, r: np.ndarray, f: np.ndarray, loads: dict) -> StaticResult:
         return static_result(self, u, r, f, loads)
 
+    # -- large deflection (`fin.deflection: large`)
+
+    def large(self):
+        """The plies' total Lagrangian internal force and tangent (`strip.nonlinear`), made once."""
+        if "large" not in self._factors:
+            from .nonlinear import TotalLagrangian
+
+            D, _ = ply_matrices(self.case)
+            self._factors["large"] = TotalLagrangian.of(self.u_nodes, self.tri6, D[self.ply_of - 1], self.patterns["fin"])
+        return self._factors["large"]
+
+    def static_large(self, tip_force=(0.0, 0.0), pressure: float = 0.0, gravity: bool = False,
+                     tip_moment: float = 0.0, loads: dict | None = None, status=None) -> StaticResult:
+        from .nonlinear import static_large
+
+        u, r, info = static_large(self, tip_force, pressure, gravity, tip_moment, status)
+        return static_result(self, u, r, None, loads or {}, info)
+
     def set_constants(self, case: Case) -> None:
         D, rho = ply_matrices(case)
         pat = self.patterns["fin"]
@@ -434,16 +452,23 @@ STATIC_UNITS = {
 }
 
 
-def static_result(sys_: StripSystem, u: np.ndarray, r: np.ndarray, f: np.ndarray, loads: dict) -> StaticResult:
+def static_result(sys_: StripSystem, u: np.ndarray, r: np.ndarray, f: np.ndarray | None, loads: dict,
+                  large: dict | None = None) -> StaticResult:
     """The tip's displacement, the tip section's rotation phi (fitted to its nodes as u_x = u_x0 -
     phi (y - y_c), counter-clockwise positive, the beam's slope), the root reaction (R_x, R_y
     and the moment about the root's mid-point: the clamped rows of K u - f), the load's work
-    f . u and the strain energy u^T K u / 2, equal for a linear solve."""
+    f . u and the strain energy u^T K u / 2, equal for a linear solve.
+
+    large: the `strip.nonlinear.static_large` info of a large-deflection solve (f is then None):
+    the tip section's rotation is the turn that best maps its nodes (`nonlinear.section_rotation`,
+    followed along the load path: any angle, 2 pi for a full circle), the energy the total
+    Lagrangian one, the work the load's along the load path (trapezoids over the load steps;
+    equal to the energy for conservative loads as the steps shrink)."""
     free = sys_.u_free
     u_free = u[free]
     nodes = sys_.u_nodes
     # Root reaction: what the clamp adds to balance the element forces at its nodes.
-    clamped = np.setdiff1d(np.arange(len(f)), free)
+    clamped = np.setdiff1d(np.arange(len(r)), free)
     r = r[clamped]
     cn = clamped // 2
     x0 = sys_.case.fin.root[0]
@@ -456,11 +481,19 @@ def static_result(sys_: StripSystem, u: np.ndarray, r: np.ndarray, f: np.ndarray
     tn = np.unique(edges[tip_edges(sys_)])
     U = u.reshape(-1, 2)
     y = nodes[tn, 1] - nodes[tn, 1].mean()
-    phi = -float(np.polyfit(y, U[tn, 0], 1)[0])
-    work, energy = float(f @ u), float(0.5 * u_free @ (sys_.K @ u_free))
+    if large is None:
+        phi = -float(np.polyfit(y, U[tn, 0], 1)[0])
+        work, energy = float(f @ u), float(0.5 * u_free @ (sys_.K @ u_free))
+    else:                                                # the tip section's turn, followed along the path
+        phi, work, energy = large["rotation"], large["work"], large["energy"]
     ux, uy = U[sys_.tip]
     summary = [f"{sys_.case.name}: tip deflection {uy * 1e3:.4f} mm (along x {ux * 1e3:.4g} mm), tip rotation {phi:.5g} rad",
-               f"  root reaction: R_x {Rx:.4g} N/m, R_y {Ry:.4g} N/m, moment {Mz:.4g} N m/m (about the root's mid-point)",
-               f"  work of the load {work:.6g} J/m, twice the strain energy {2 * energy:.6g} J/m"]
+               f"  root reaction: R_x {Rx:.4g} N/m, R_y {Ry:.4g} N/m, moment {Mz:.4g} N m/m (about the root's mid-point)"]
+    if large is None:
+        summary.append(f"  work of the load {work:.6g} J/m, twice the strain energy {2 * energy:.6g} J/m")
+    else:
+        summary += [f"  large deflection: {large['steps']} load steps, {large['iterations']} Newton iterations"
+                    + (f", {large['cuts']} steps cut" if large["cuts"] else ""),
+                    f"  work of the load along its path {work:.6g} J/m, strain energy {energy:.6g} J/m"]
     return StaticResult(U, U[sys_.tip].copy(), phi, np.array([Rx, Ry, Mz]), work, energy, loads, STATIC_UNITS,
                         summary=summary)

@@ -1,0 +1,185 @@
+"""Large deflection (`fin.deflection: large`) against independent values: the elastica of a
+slender cantilever under a dead tip force, a tip moment that rolls it into a half and a full
+circle, a uniform pressure that follows the deformed face (each solved by the test's own
+boundary-value ODE, scipy's solve_bvp); the linear limit; a rigid rotation that stores no strain;
+the Newton driver's step cutting and the command line."""
+
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+from scipy.integrate import solve_bvp
+
+from fincli import static
+from fincli.config import parse_case, with_values
+from fincli.geometry import build_mesh
+from fincli.strip.system import assemble
+
+from conftest import fin
+
+ROOT = Path(__file__).resolve().parents[1]
+E, H, L = 70e9, 5.8e-3, 0.8
+EI = E * H ** 3 / 12                 # per metre of span; plane strain with nu = 0 is plane stress
+
+STRIP = f"""
+name: strip
+fin:
+  thickness: {H}
+  layers:
+    - {{length: {L}, angle: 0}}
+  deflection: large
+materials:
+  ply:
+    orthotropic: {{E1: {E}, E2: {E}, E3: {E}, G12: {E / 2}, G13: {E / 2}, G23: {E / 2}, nu12: 0, nu13: 0, nu23: 0,
+                  density: 2700}}
+mesh: {{fin_size: {H}, far_size: 0.4}}
+"""
+
+
+@pytest.fixture(scope="module")
+def strip():
+    """An isotropic strip 0.8 m long, 5.8 mm thick (slenderness 138), one P2 element through its
+    thickness (one or two give the same tips to 1e-5)."""
+    case = parse_case(STRIP, "<strip>")
+    return assemble(case, build_mesh(case), water=False)
+
+
+def elastica(P: float = 0.0, M: float = 0.0, q: float = 0.0) -> np.ndarray:
+    """The inextensible elastica's tip displacement (u_x, u_y) [m] of the cantilever of length L
+    and stiffness EI clamped at s = 0: a dead tip force P along y, a tip moment M (turning with the
+    tip), a pressure q per unit length pushing on the upper face along its deformed normal, the
+    load -q (-sin th, cos th). In lengths of L, forces of EI / L^2 and moments of EI / L, the
+    unknowns x, y, th, n_x, n_y, m along s in [0, 1]: x' = cos th, y' = sin th, th' = m,
+    n' = -p, m' = -(x' n_y - y' n_x); solved by continuation in the load."""
+    Pn, Mn, qn = P * L ** 2 / EI, M * L / EI, q * L ** 3 / EI
+    s = np.linspace(0, 1, 101)
+    Y = np.zeros((6, s.size))
+    Y[0] = s
+    for lam in np.linspace(0.1, 1.0, 10):          # each load from the solution of the last
+        def f(s_, Y_, lam=lam):
+            x, y, th, nx, ny, m = Y_
+            px, py = lam * qn * np.sin(th), -lam * qn * np.cos(th)
+            return np.vstack([np.cos(th), np.sin(th), m, -px, -py, -(np.cos(th) * ny - np.sin(th) * nx)])
+
+        def bc(a, b, lam=lam):
+            return np.array([a[0], a[1], a[2], b[3], b[4] - lam * Pn, b[5] - lam * Mn])
+
+        r = solve_bvp(f, bc, s, Y, tol=1e-8, max_nodes=100000)
+        assert r.success, r.message
+        s, Y = r.x, r.y
+    x, y = r.sol(1.0)[:2]
+    return L * np.array([x - 1, y])
+
+
+@pytest.mark.parametrize("k", [1.0, 3.0, 10.0])
+def test_dead_tip_force_against_the_elastica(strip, k):
+    """P L^2 / EI = 1, 3, 10 (Mattiasson's table: tip at (-0.0564, -0.3017) L ... (-0.5550,
+    -0.8106) L): both tip displacements within 1 % of the elastica (measured: 1e-4), and the
+    load's work along the path within 1 % of the strain energy."""
+    P = -k * EI / L ** 2
+    res = static.solve(strip, None, (0.0, P))
+    want = elastica(P=P)
+    assert res.tip_displacement == pytest.approx(want, rel=0.01)
+    assert res.load_work == pytest.approx(res.strain_energy, rel=0.01)
+
+
+def test_a_follower_pressure_against_the_elastica(strip):
+    """A uniform pressure on the top face that stays normal to it, q L^3 / EI = 4 (the tip 47 % of
+    the length down): within 1 % of the elastica under a normal load (measured: 0.17 %, the top
+    face's stretch); a dead load of the same size bends it less far along x."""
+    q = 4.0 * EI / L ** 3
+    res = static.solve(strip, None, (0.0, 0.0), pressure=q)
+    want = elastica(q=q)
+    assert want[1] < -0.4 * L
+    assert res.tip_displacement == pytest.approx(want, rel=0.01)
+
+
+@pytest.mark.parametrize("turns", [0.5, 1.0])
+def test_a_tip_moment_rolls_the_strip_into_a_circle(strip, turns):
+    """M = pi EI / L makes a half circle (tip at (-L, 2 L / pi), turned by pi), 2 pi EI / L a full
+    one (the tip back at the root, turned by 2 pi): the tip within 1e-3 L of it, its turn within
+    2e-3 of it (measured: 2.3e-4 L and 7e-5 of pi; 9e-4 L and 9e-4 of 2 pi: the faces strain by
+    2.3 % in a full circle, where Saint Venant-Kirchhoff's stress is no longer linear in the
+    stretch, a change of order (kappa h)^2); the root holds the couple, -M, and no force, to the
+    solve's tolerance (1e-5 of M; measured 1.2e-6)."""
+    M = 2 * np.pi * turns * EI / L
+    res = static.solve(strip, None, (0.0, 0.0), tip_moment=M)
+    want = np.array([-L, 2 * L / np.pi if turns == 0.5 else 0.0])
+    assert np.abs(res.tip_displacement - want).max() < 1e-3 * L
+    assert res.tip_rotation == pytest.approx(2 * np.pi * turns, rel=2e-3)
+    assert abs(res.root_reaction[2] + M) < 1e-5 * M and np.abs(res.root_reaction[:2]).max() < 1e-5 * M / L
+
+
+def test_large_equals_small_at_small_loads(strip):
+    """At a tip force of 1e-6 of the elastica's first table entry, the tip of `large` is `small`'s
+    within 1e-6 (the difference is of the order of the deflection over the length)."""
+    small = assemble(with_values(strip.case, {"fin.deflection": "small"}), strip.mesh, water=False)
+    for load in ((0.0, -1e-6 * EI / L ** 2), (1e-3, 0.0)):
+        a = static.solve(strip, None, load, tip_moment=1e-6 * EI / L, pressure=1e-6 * EI / L ** 3)
+        b = static.solve(small, None, load, tip_moment=1e-6 * EI / L, pressure=1e-6 * EI / L ** 3)
+        assert np.abs(a.tip_displacement - b.tip_displacement).max() <= 1e-6 * np.abs(b.tip_displacement).max()
+        assert a.tip_rotation == pytest.approx(b.tip_rotation, rel=1e-6)
+
+
+def test_a_rigid_rotation_stores_no_strain(strip):
+    """The fin turned by 90 degrees about its root as a rigid body: no strain energy and no
+    internal force (round-off: 1e-12 of the linear model's, which stretches it; measured 2e-13),
+    and at no
+    displacement the tangent is the linear K."""
+    tl = strip.large()
+    X = strip.u_nodes - np.asarray(strip.case.fin.root)
+    R = np.array([[0.0, -1.0], [1.0, 0.0]])
+    u = X @ R.T - X
+    u_free = u.ravel()[strip.u_free]
+    linear = 0.5 * u_free @ (strip.K @ u_free)
+    assert tl.energy(u) < 1e-14 * linear
+    assert np.abs(tl.force(u)).max() < 1e-12 * np.abs(strip.K @ u_free).max()
+    K0 = tl.tangent(np.zeros_like(u))[1]
+    assert abs(K0 - strip.K).max() < 1e-12 * abs(strip.K).max()
+
+
+def test_the_tangent_is_the_internal_forces_derivative(strip):
+    """K_t du against f_int(u + du) - f_int(u) at a deflected state: within 1e-4 (the step's own
+    second-order term)."""
+    tl = strip.large()
+    rng = np.random.default_rng(1)
+    nn = len(strip.u_nodes)
+    u = np.zeros(2 * nn)
+    u[strip.u_free] = 1e-2 * rng.standard_normal(strip.n_u) * (strip.u_nodes[strip.u_free // 2, 0] - 0.0) ** 2
+    du = np.zeros(2 * nn)
+    du[strip.u_free] = 1e-8 * rng.standard_normal(strip.n_u)
+    f0, K = tl.tangent(u.reshape(-1, 2))
+    df = (tl.force((u + du).reshape(-1, 2)) - f0)[strip.u_free]
+    assert np.linalg.norm(df - K @ du[strip.u_free]) < 1e-4 * np.linalg.norm(df)
+
+
+def test_a_load_beyond_reach_says_so_in_one_line(tmp_path):
+    """A solve that cannot converge (a follower pressure far past the strip's buckling of its
+    stiffness: the fin folds on itself) stops with one line, exit 1 and no result file."""
+    cfg = tmp_path / "strip.yaml"
+    cfg.write_text(STRIP)
+    out = tmp_path / "r.h5"
+    r = fin("static", cfg, "-o", out, "--tip-force", "0,0", "--pressure", 1e12, "--mesh-dir", tmp_path)
+    assert r.returncode == 1, r.stdout + r.stderr
+    errors = [line for line in r.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "did not converge" in errors[0] and r.stderr.splitlines()[-1] == errors[0]
+    assert not out.exists()
+
+
+def test_static_command_with_large_deflection(tmp_path):
+    """`fin static --deflection large` prints its load steps and Newton iterations and writes the
+    deformed state; with small deflection a tip beyond 10 % of the length warns and names
+    --deflection large."""
+    cfg = ROOT / "configs" / "A-3L.yaml"
+    opts = ["--fin-size", 1.45e-3, "--far-size", 0.4, "--mesh-dir", tmp_path]
+    r = fin("static", cfg, "-o", tmp_path / "s.h5", "--tip-force", "0,-200", *opts)
+    assert r.returncode == 0, r.stderr
+    assert "run with --deflection large" in r.stderr
+    r = fin("static", cfg, "-o", tmp_path / "l.h5", "--tip-force", "0,-200", "--deflection", "large", *opts)
+    assert r.returncode == 0, r.stderr
+    assert "Newton iterations" in r.stdout and "--deflection large" not in r.stderr
+    with h5py.File(tmp_path / "s.h5") as s, h5py.File(tmp_path / "l.h5") as lg:
+        ys, yl = s["static/tip_displacement"][()][1], lg["static/tip_displacement"][()][1]
+        assert -0.2 < ys / 0.8 < -0.15 and abs(yl) < abs(ys)           # the bent fin carries the load stiffer
+        assert "deflection: large" in lg["config"][()].decode()
