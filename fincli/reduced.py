@@ -113,7 +113,7 @@ class Model:
 
 # ----------------------------------------------------------------------------- growing arrays
 
-class _Columns:
+class Columns:
     """A growing (n, m) array of columns (column-major, so that a column block is contiguous)."""
 
     def __init__(self, n: int):
@@ -137,7 +137,7 @@ class _Columns:
 class _Gram:
     """L^T R for column sets L, R that grow: only the new rows and columns are computed."""
 
-    def __init__(self, L: _Columns, R: _Columns):
+    def __init__(self, L: Columns, R: Columns):
         self.L, self.R = L, R
         self.G = np.zeros((0, 0))
 
@@ -155,7 +155,7 @@ class _Gram:
         return self.G
 
 
-def _orthonormalise(X: np.ndarray, V: _Columns, EV: _Columns, E) -> tuple[np.ndarray, np.ndarray]:
+def orthonormalise(X: np.ndarray, V: Columns, EV: Columns, E) -> tuple[np.ndarray, np.ndarray]:
     """E-orthonormalise the columns of X against V (E-orthonormal, EV = E V) and each other by
     classical Gram-Schmidt twice; columns that shrink below DEFLATION of their length are
     dropped. Returns the accepted columns and E times them."""
@@ -196,21 +196,21 @@ class Basis:
         self.quadratic = quadratic
         if quadratic is not None:
             g = quadratic["J"].shape[0]
-            self.JV = _Columns(g)                               # J V_p
-            self.SV = [_Columns(g) for _ in quadratic["S"]]     # S_k V_u
+            self.JV = Columns(g)                               # J V_p
+            self.SV = [Columns(g) for _ in quadratic["S"]]     # S_k V_u
         s = model.sys
         self.nf = len(model.sizes)
-        self.V = [_Columns(n) for n in model.sizes]
-        self.EV = [_Columns(n) for n in model.sizes]           # K V_u, Q V_p
+        self.V = [Columns(n) for n in model.sizes]
+        self.EV = [Columns(n) for n in model.sizes]           # K V_u, Q V_p
         self.blocks = [(0,) * self.nf]                          # columns per field after each block
-        self.MV = _Columns(model.sizes[0])                      # M V_u
+        self.MV = Columns(model.sizes[0])                      # M V_u
         self.grams = {"VMV": _Gram(self.V[0], self.MV), "VKV": _Gram(self.V[0], self.EV[0])}
         self.out_rows = out_rows                                # per field (r_f, n_f)
         if model.water:
             npr = model.sizes[1]
-            self.CtV = _Columns(npr)                            # C^T V_u
-            self.HV = _Columns(npr)                             # H V_p
-            self.BV = _Columns(npr)                             # Bw V_p
+            self.CtV = Columns(npr)                            # C^T V_u
+            self.HV = Columns(npr)                             # H V_p
+            self.BV = Columns(npr)                             # Bw V_p
             self.grams.update({"VCtV": _Gram(self.V[1], self.CtV), "VQV": _Gram(self.V[1], self.EV[1]),
                                "VHV": _Gram(self.V[1], self.HV), "VBV": _Gram(self.V[1], self.BV)})
 
@@ -222,7 +222,7 @@ class Basis:
         """Add the directions of a block of states X (per field (n_f, b)) and close the block."""
         m, s = self.model, self.model.sys
         for f in range(self.nf):
-            Y, EY = _orthonormalise(X[f], self.V[f], self.EV[f], m.energy[f])
+            Y, EY = orthonormalise(X[f], self.V[f], self.EV[f], m.energy[f])
             if not Y.shape[1]:
                 continue
             self.V[f].add(Y)

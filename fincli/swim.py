@@ -70,10 +70,10 @@ def krylov_basis(sys_: System, loads: np.ndarray, blocks: int) -> np.ndarray:
     that add less than reduced.DEFLATION of their length are dropped)."""
     K, M = sys_.K, sys_.M
     lu = sys_.factor("K")
-    V, KV = reduced._Columns(sys_.n_u), reduced._Columns(sys_.n_u)
+    V, KV = reduced.Columns(sys_.n_u), reduced.Columns(sys_.n_u)
     X = lu.solve(loads)
     for _ in range(blocks):
-        Y, KY = reduced._orthonormalise(X, V, KV, K)
+        Y, KY = reduced.orthonormalise(X, V, KV, K)
         if not Y.shape[1]:
             break
         V.add(Y)

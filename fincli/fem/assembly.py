@@ -98,7 +98,7 @@ def _mapped(dofs: np.ndarray, dof_map: np.ndarray | None, n: int) -> tuple[np.nd
     return m[dofs], nr
 
 
-def _scatter(vals, rdofs, cdofs, shape, rmap=None, cmap=None) -> sp.csr_matrix:
+def scatter(vals, rdofs, cdofs, shape, rmap=None, cmap=None) -> sp.csr_matrix:
     """Sum element matrices vals (ne, a, b) with row dofs rdofs (ne, a), column dofs
     cdofs (ne, b) into CSR, by COO (for the small interface and side matrices). With
     rmap/cmap (`reduced_numbering`) the constrained dofs go to a dummy last row/column that a
@@ -195,7 +195,7 @@ def p1_edge_mass(points, segs, coef, dof_map=None) -> sp.csr_matrix:
     """int_edges coef phi psi ds, P1 trace on segments (k, 2): length/6 (1 + delta_ij)."""
     length = np.linalg.norm(points[segs[:, 1]] - points[segs[:, 0]], axis=1)
     Me = coef * length[:, None, None] * ((np.ones((2, 2)) + np.eye(2)) / 6.0)[None]
-    return _scatter(Me, segs, segs, (len(points), len(points)), dof_map, dof_map)
+    return scatter(Me, segs, segs, (len(points), len(points)), dof_map, dof_map)
 
 
 def p1_grad_dot_field(points, tri, F_centroid, geo=None) -> np.ndarray:
@@ -246,7 +246,7 @@ def interface_coupling(u_nodes, p_points, edges_u, edges_p, normals, u_map=None,
     I = np.einsum("q,qi,qj->ij", w, Nu, Np)   # (3, 2) per unit length
     vals = length[:, None, None, None] * I[None, :, None, :] * normals[:, None, :, None]  # (k,3,2c,2)
     rdofs = (2 * edges_u[:, :, None] + np.arange(2)[None, None, :]).reshape(-1, 6)
-    return _scatter(vals.reshape(-1, 6, 2), rdofs, edges_p, (2 * len(u_nodes), len(p_points)), u_map, p_map)
+    return scatter(vals.reshape(-1, 6, 2), rdofs, edges_p, (2 * len(u_nodes), len(p_points)), u_map, p_map)
 
 
 def edge_pressure_loads(p_points, edges_p, normals, pivot) -> np.ndarray:

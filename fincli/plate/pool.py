@@ -104,7 +104,7 @@ def face_mass(points, tris, coef, dof_map):
     p = points[tris]
     area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
     Me = coef * area[:, None, None] * ((np.ones((3, 3)) + np.eye(3)) / 12.0)[None]
-    return asm._scatter(Me, tris, tris, (len(points), len(points)), dof_map, dof_map)
+    return asm.scatter(Me, tris, tris, (len(points), len(points)), dof_map, dof_map)
 
 
 def water_matrices(case: Case, w: Water):

@@ -177,7 +177,7 @@ def follower_matrix(nodes: np.ndarray, edges: np.ndarray, normals: np.ndarray, p
     Q = -np.einsum("k,kq,q,qa,qb->kab", side, p, w, N, dN)             # (k, 3, 3): f_a = sum_b Q_ab R x_b
     vals = Q[:, :, None, :, None] * _QUARTER[None, None, :, None, :]   # (k, 3, 2, 3, 2)
     rows = (2 * edges[:, :, None] + np.arange(2)[None, None]).reshape(k, 6)
-    return asm._scatter(vals.reshape(k, 6, 6), rows, rows, (2 * len(nodes), 2 * len(nodes)))
+    return asm.scatter(vals.reshape(k, 6, 6), rows, rows, (2 * len(nodes), 2 * len(nodes)))
 
 
 # ----------------------------------------------------------------------------- fin static, large
