@@ -247,13 +247,14 @@ def modal_cmd(config: Path = typer.Argument(..., help="YAML case file."),
     """Natural frequencies and mode shapes in vacuum and in water."""
     with guard():
         from .config import MEDIA
-        from .runs import run_modal
+        from .runs import linear_only, run_modal
 
         media = None if medium is None else (list(MEDIA) if medium == "all" else [medium])
         case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size}, fin={"deflection": deflection},
                                         modal={"media": media, "modes": modes},
                                         mesh_check={"enabled": mesh_check, "refine": mesh_check_refine}))
         out = output or case.output_path
+        linear_only(case, "fin modal")
         typer.echo(f"{case.name}: {len(case.fin.layers)} plies, modal analysis ({', '.join(case.media)})", err=True)
         r = run_modal(case, case.media, case.modes, out, mesh_dir, status=_status, warn=_warn)
         sys_ = r["system"]
@@ -282,7 +283,7 @@ def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
     """Heave + pitch response in the ankle's frame: thrust, lift and moment histories."""
     with guard():
         from .dynamic import large_deflection_warning
-        from .runs import run_dynamic
+        from .runs import linear_only, run_dynamic
 
         case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size}, fin={"deflection": deflection},
                                         dynamic={"duration": duration, "time_step": time_step,
@@ -291,6 +292,7 @@ def dynamic_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                                         mesh_check={"enabled": mesh_check, "refine": mesh_check_refine}))
         out = output or case.output_path
         d = case.dynamic
+        linear_only(case, "fin dynamic's pool model")
         typer.echo(f"{case.name}: {len(case.fin.layers)} plies, {d.duration:g} s at dt = {d.time_step:g} s "
                    f"({d.scheme}, start {d.start}, {d.solver} solver)", err=True)
         with step_progress(d.time_step) as progress:
@@ -386,16 +388,17 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
              wake: Optional[str] = typer.Option(None, "--wake", help="prescribed (convected by U) or free."),
              check_steps: bool = typer.Option(False, "--check-steps", help="Also run at twice the steps a cycle "
                                                                           "and store the change."),
+             deflection: Optional[str] = DEFLECTION,
              output: Optional[Path] = OUTPUT, mesh_dir: str = MESH_DIR,
              fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE,
              timings: bool = typer.Option(False, "--timings", help="Print phase timings.")):
     """The fin swimming at a speed: thrust, power and efficiency of the kick, with the wake it sheds."""
     with guard():
-        from .dynamic import large_deflection_warning
+        from .dynamic import SMALL_DEFLECTION, large_deflection_warning
         from .models import of
         from .runs import run_swim
 
-        case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size},
+        case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size}, fin={"deflection": deflection},
                                         swim={"speed": speed, "cycles": cycles, "steps_per_cycle": steps_per_cycle,
                                               "wake": wake}))
         from .swim import kick, regime_line
@@ -404,7 +407,7 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
         k = kick(case)
         typer.echo(f"{case.name}: {len(case.fin.layers)} plies, swimming at {case.swim.speed:g} m/s, kick "
                    f"{k.frequency:g} Hz (heave {k.heave_amplitude:g} m, pitch {k.pitch_amplitude:g} deg, phase "
-                   f"{k.phase:g} deg), wake {case.swim.wake}", err=True)
+                   f"{k.phase:g} deg), wake {case.swim.wake}, {case.fin.deflection} deflection", err=True)
 
         def progress(cycle, total, change):
             if sys.stderr.isatty():
@@ -416,10 +419,15 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
         line = regime_line(r["attrs"], of(case).units)
         if line:
             _warn(line)
-        w = large_deflection_warning(r["swim"]["histories"]["tip_displacement"][r["swim"]["last_cycle"]],
-                                     case.fin.length)
-        if w:
-            _warn(w)
+        if case.fin.deflection == "small":
+            w = large_deflection_warning(r["swim"]["histories"]["tip_displacement"][r["swim"]["last_cycle"]],
+                                         case.fin.length, SMALL_DEFLECTION, remedy=True)
+            if w:
+                _warn(w)
+        elif r["attrs"]["structure_error_estimate"] > STRUCTURE_ERROR:
+            _warn(f"the reduced fin's tip is {100 * r['attrs']['structure_error_estimate']:.2g} % of its peak from the "
+                  "full plies' (one Newton step of the full model from a state of the last cycle): above "
+                  f"{100 * STRUCTURE_ERROR:g} %")
         a = r["attrs"]
         if a["wake_through_fin"]:
             _warn("the wake passes through the fin (a shed vortex came within 2 % of a chord of it): the fin "
@@ -435,6 +443,7 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
 
 
 SWIM_INCIDENCE = 20.0          # degrees: beyond it the swim warns that attached flow is unlikely
+STRUCTURE_ERROR = 0.01         # fin swim --deflection large warns when its reduced fin's error estimate is above this
 
 
 def format_swim_summary(name: str, a: dict, units: dict) -> str:
@@ -457,6 +466,10 @@ def format_swim_summary(name: str, a: dict, units: dict) -> str:
     if "side_force_peak" in a:
         lines.insert(-1, f"  side force      {a['side_force_peak']:>11.4g} {F} peak; roll {a['roll_moment_peak']:.4g}, "
                          f"yaw {a['yaw_moment_peak']:.4g} {units['moment']} peak")
+    if a.get("deflection") == "large":
+        lines.insert(-1, f"  large deflection: {a['newton_iterations']:.2f} Newton iterations a step (at most "
+                         f"{a['newton_iterations_max']}); the reduced fin's tip within "
+                         f"{100 * a['structure_error_estimate']:.2g} % of its peak of the full plies'")
     if "steps_check_thrust" in a:
         lines.append(f"  at twice the steps: thrust {100 * a['steps_check_thrust']:+.3f} %, power "
                      f"{100 * a['steps_check_power']:+.3f} %, efficiency {100 * a['steps_check_efficiency']:+.3f} %")

@@ -113,7 +113,7 @@ class SheetFlow:
 
     series = ("thrust", "lift", "moment", "power", "suction", "incidence")
 
-    def __init__(self, sys_: System, case, U: float, dt: float, motion: Motion, blocks: int):
+    def __init__(self, sys_: System, case, U: float, dt: float, motion: Motion, blocks: int, status=None):
         sw = case.swim
         self.c = case.fin.length
         self.area = self.c                                   # per metre of span
@@ -133,13 +133,17 @@ class SheetFlow:
     def through(self) -> bool:
         return _through(self.stream, self.sheet)
 
+    def check(self, last: int) -> dict:
+        """The linear reduced fin checks nothing more here (its basis converges: `swim.basis`)."""
+        return {}
+
 
 class LatticeFlow:
     """The plate's stream: a vortex lattice on its planform (`flow.stream3d`)."""
 
     series = ("thrust", "lift", "moment", "power", "suction", "incidence", "side_force", "roll_moment", "yaw_moment")
 
-    def __init__(self, sys_: System, case, U: float, dt: float, motion: Motion, blocks: int):
+    def __init__(self, sys_: System, case, U: float, dt: float, motion: Motion, blocks: int, status=None):
         from .flow import stream3d
         from .flow.lattice import Lattice
         from .flow.stream3d import Stream3D
@@ -197,17 +201,133 @@ class LatticeFlow:
             return False
         return bool(inside(np.column_stack([xi[near, 0] - s.origin[0], xi[near, 2]]), self.outline).any())
 
+    def check(self, last: int) -> dict:
+        return {}
+
+
+class CurvedSheetFlow:
+    """The 2D strip's stream under large deflection: the sheet on the deformed mid-line and the
+    fin's nonlinear reduced model (`flow.curved`, `hyperreduced`)."""
+
+    series = SheetFlow.series
+    CHECKS = 4                     # states of the last cycle the reduced model's error is measured at
+
+    def __init__(self, sys_: System, case, U: float, dt: float, motion: Motion, blocks: int, status=None):
+        from . import hyperreduced
+        from .flow.curved import CurvedStream, large_structure
+
+        sw = case.swim
+        self.sys_, self.case = sys_, case
+        self.c = case.fin.length
+        self.area = self.c
+        self.sheet = Sheet.of(self.c, panels(case))
+        Wq = sys_.normal_rows(self.sheet.s_q)[0]
+        x = 2 * self.sheet.s_q / self.sheet.c - 1
+        shapes = np.polynomial.legendre.legvander(x, LOAD_SHAPES - 1) * self.sheet.ds_q[:, None]
+        V1 = krylov_basis(sys_, np.hstack([sys_.fs_basis.T, Wq.T @ shapes]), blocks)
+        ix, iy = sys_.tip_dofs()
+        tip = np.zeros((2, sys_.n_u))
+        tip[0, ix] = tip[1, iy] = 1.0
+        self.rom, self.rom_info = hyperreduced.build(sys_.large(), V1, sys_.K, sys_.M, sys_.factor("K").solve, tip,
+                                                     self.c, status=status)
+        self.structure = large_structure(sys_, self.sheet, self.rom, case)
+        self.V = self.rom.V
+        x_le, y_le, _ = sys_.chord()
+        self.stream = CurvedStream(self.structure, self.sheet, Pose(motion, np.asarray(case.fin.pivot, float)),
+                                   np.array([x_le, y_le]), U, case.water_density, dt, sw.wake == "free",
+                                   sw.leading_edge_suction)
+        self.tip_xi = np.array([x_le + self.c, y_le])
+        self.describe = (f"sheet of {self.sheet.n_terms} terms on the deformed fin, large deflection "
+                         f"({self.rom_info['linear']} + {self.rom_info['derivatives']} vectors, the force on "
+                         f"{self.rom_info['sample']} elements)")
+        self.panels = self.sheet.n_terms
+        self.states = []
+
+    def frame(self) -> dict:
+        """The deformed mid-line and the wake; the state is kept for the reduced model's check."""
+        s = self.stream
+        t = s.n * s.dt
+        self.states.append((t, s.q[-1].copy(), s.qd[-1].copy(), s.qd[-2].copy() if len(s.qd) > 1 else s.qd[-1].copy(),
+                            s.dp.copy()))
+        return {"time": t, "fin": s.midline(s.q[-1], t), "wake": s.wake.centres.copy(),
+                "strength": s.wake.strength.copy()}
+
+    def through(self) -> bool:
+        """Does an element of the wake (not the ten newest) come within 2 % of a chord of the deformed fin?"""
+        s = self.stream
+        w = s.wake
+        if len(w) <= 10:
+            return False
+        P = s.midline(s.q[-1], s.n * s.dt)
+        z = w.centres[:-10]
+        d = np.min(np.linalg.norm(z[:, None, :] - P[None, :, :], axis=2), axis=1)
+        return bool(d.min() < 0.02 * self.c)
+
+    def check(self, last: int) -> dict:
+        """The reduced model's error against the full model: at CHECKS of the last cycle's frames
+        (`last`: how many frames it has), the full plies' residual of the reduced state under the
+        same loads (inertia, frame, water), r = f_int(V q) + M V q'' + C V q' - f_frame - f_water, and
+        one Newton step of the full model's tangent there, du = K_t^-1 r: its tip against the
+        largest tip deflection of the cycle."""
+        from .fem import ordering
+        from .flow.curved import _quarter
+        from .flow.stream2d import bdf
+
+        sys_, st, s = self.sys_, self.structure, self.stream
+        frames = self.states[-last:]
+        tips = np.array([np.abs(st.tip @ f[1]).max() for f in frames])
+        peak = max(float(tips.max()), 1e-300)
+        pick = sorted(set(np.linspace(0, len(frames) - 1, self.CHECKS).round().astype(int)) | {int(np.argmax(tips))})
+        tl = sys_.large()
+        nn = len(sys_.u_nodes)
+        free = sys_.u_free
+        V = self.V
+        worst = 0.0
+        lu = None
+        ix, iy = sys_.tip_dofs()
+        Ux, Uy, _, _ = sys_.midline_rows(self.sheet.s_q)
+        d = self.case.dynamic
+        for k in sorted(pick, key=lambda i: -tips[i]):
+            t, q, qd, qd0, dp = frames[k]
+            qdd = (qd - qd0) / s.dt                  # (backward Euler: the check's, not the step's BDF2)
+            u = np.zeros(2 * nn)
+            u[free] = V @ q
+            c = s.pose.motion.load_coefficients(t)
+            _, _, _, thd = s.frame(t)
+            Vq = V @ q
+            frame = sys_.fs_basis.T @ c + c[2] * (sys_.M @ _quarter(Vq[:, None])[:, 0]) + c[3] * (sys_.M @ Vq) \
+                + 2 * thd * (sys_.M @ _quarter((V @ qd)[:, None])[:, 0])
+            P, tq, nq, Jq, Rq = s.geometry(q, "q")
+            f = dp * self.sheet.ds_q
+            water = Ux.T @ (f * nq[:, 0]) + Uy.T @ (f * nq[:, 1])
+            damping = (d.damping_mass * (sys_.M @ (V @ qd)) + d.damping_stiffness * (sys_.K @ (V @ qd))) \
+                if (d.damping_mass or d.damping_stiffness) else 0.0
+            r = tl.force(u.reshape(-1, 2))[free] + sys_.M @ (V @ qdd) + damping - frame - water
+            if lu is None:
+                lu = ordering.LU(tl.tangent(u.reshape(-1, 2))[1], sys_.order("u"))
+            du = lu.solve(-r)
+            worst = max(worst, float(np.hypot(du[ix], du[iy])) / peak)
+        return {"structure_error_estimate": worst, "structure_checks": len(pick)}
+
 
 FLOWS = {"sheet": SheetFlow, "lattice": LatticeFlow}
+LARGE_FLOWS = {"sheet": CurvedSheetFlow}
 DIVERGED = 1.0             # a run stops once the tip deflects by more than this many fin lengths
 CHORD_PANELS = 8           # the lattice's chordwise rings by default; spanwise twice as many per chord
 
 
 def flow_of(case):
-    """The stream adapter of the case's model."""
+    """The stream adapter of the case's model (and its deflection)."""
     from . import models
 
-    return FLOWS[models.of(case).flow]
+    kind = models.of(case).flow
+    if case.fin.deflection == "large":
+        if kind not in LARGE_FLOWS:
+            from .config import ConfigError
+
+            raise ConfigError(case.source, "fin.deflection", "large is not yet available in fin swim for this model")
+        return LARGE_FLOWS[kind]
+    return FLOWS[kind]
 
 
 def lattice_structure(sys_: System, lattice, blocks: int, case=None):
@@ -242,10 +362,6 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
     f = kin.frequency
     if f <= 0:
         raise SwimError("fin swim needs a kick: dynamic.kinematics.frequency must be above 0")
-    if case.fin.deflection == "large":
-        from .config import ConfigError
-
-        raise ConfigError(case.source, "fin.deflection", "large is not yet available in fin swim")
     spc = steps or steps_per_cycle(case, U)
     fixed_cycles = cycles or sw.cycles
     rho = case.water_density
@@ -253,7 +369,7 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
     t0 = time.perf_counter()
     dt = 1.0 / (f * spc)
     motion = Motion.of(kin)
-    fl = flow_of(case)(sys_, case, U, dt, motion, sw.basis)
+    fl = flow_of(case)(sys_, case, U, dt, motion, sw.basis, status=say)
     c, stream, st = fl.c, fl.stream, fl.structure
     tm["basis"] = time.perf_counter() - t0
     say(f"reduced fin: {st.size} vectors; {fl.describe}; {spc} steps a cycle")
@@ -333,6 +449,13 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
     for extra in ("side_force", "roll_moment", "yaw_moment"):
         if extra in hist:
             attrs[f"{extra}_peak"] = float(np.abs(hist[extra][sel]).max())
+    attrs["deflection"] = case.fin.deflection
+    t2 = time.perf_counter()
+    attrs.update(fl.check(len(frames)))
+    if case.fin.deflection == "large":
+        its = np.asarray(stream.iterations[-spc:])
+        attrs.update({"newton_iterations": float(its.mean()), "newton_iterations_max": int(its.max())})
+        tm["check"] = time.perf_counter() - t2
     out = {"histories": hist, "last_cycle": sel, "frames": frames, "trailing_edge_y": te, "series": fl.series}
     return out, attrs, tm
 

@@ -183,3 +183,134 @@ def test_static_command_with_large_deflection(tmp_path):
         ys, yl = s["static/tip_displacement"][()][1], lg["static/tip_displacement"][()][1]
         assert -0.2 < ys / 0.8 < -0.15 and abs(yl) < abs(ys)           # the bent fin carries the load stiffer
         assert "deflection: large" in lg["config"][()].decode()
+
+
+# ----------------------------------------------------------------------------- fin swim, large
+
+@pytest.fixture(scope="module")
+def seed_a3_large():
+    """The seed A-3L on a coarse mesh (two elements through each ply, 0.4 m far away), large."""
+    from fincli.config import load_case
+
+    case = load_case(ROOT / "configs" / "A-3L.yaml", {"mesh": {"fin_size": 1.45e-3, "far_size": 0.4},
+                                                      "fin": {"deflection": "large"}})
+    return case, assemble(case, build_mesh(case), water=False)
+
+
+_SWIMS = {}
+
+
+def swim_of(system, deflection: str, scale: float = 1.0, **swim_keys):
+    """(out, attrs) of the fin's swim at `scale` times its kick's amplitudes, each run once a session."""
+    from fincli import swim
+
+    key = (id(system), deflection, scale, tuple(sorted(swim_keys.items())))
+    if key not in _SWIMS:
+        k = swim.kick(system.case)
+        case = with_values(system.case, {"fin.deflection": deflection,
+                                         "swim.kinematics.heave_amplitude": scale * k.heave_amplitude,
+                                         "swim.kinematics.pitch_amplitude": scale * k.pitch_amplitude,
+                                         **{f"swim.{k_}": v for k_, v in swim_keys.items()}})
+        _SWIMS[key] = swim.run(system, case=case)[:2]
+    return _SWIMS[key]
+
+
+def test_large_swims_as_small_at_a_tenth_of_the_kick(seed_a3_large):
+    """At a tenth of the seed kick's heave and pitch the fin bends by 1.4 % of its length: the
+    large-deflection swim (the sheet on the deformed fin, the nonlinear reduced plies, Newton in
+    each step) within 0.5 % of the linear one in thrust, power and efficiency (measured on A-5L:
+    8e-5, 3e-5, 5e-5), and the wake, the cycles and the steps the same."""
+    _, sys_ = seed_a3_large
+    small, large = (swim_of(sys_, d, 0.1)[1] for d in ("small", "large"))
+    assert large["tip_peak"] < 0.02 * 0.8
+    for k in ("mean_thrust", "mean_power", "efficiency"):
+        assert large[k] == pytest.approx(small[k], rel=5e-3), k
+    assert large["cycles"] == small["cycles"] and large["steps_per_cycle"] == small["steps_per_cycle"]
+
+
+def test_large_swim_at_the_seed_kick_closes_its_energy_and_checks_its_reduced_fin(seed_a3_large):
+    """At the seed kick (the tip some 15 % of the length): the fin's elastic energy balances over
+    the last cycle (the frame's and the water's work on its elastic motion cancel to 1e-3 of the
+    power), the reduced fin's tip within 1 % of the full plies' (one Newton step of the full model
+    from four states of the last cycle: its own estimate), Newton within 10 iterations a step;
+    the shortening of the fin, which the linear model cannot give, is there, and the bend is less
+    than the linear model's."""
+    _, sys_ = seed_a3_large
+    out, a = swim_of(sys_, "large", 1.0, cycles=4)
+    _, s = swim_of(sys_, "small", 1.0, cycles=4)
+    assert a["energy_residual"] < 1e-3
+    assert a["structure_error_estimate"] < 0.01
+    assert a["newton_iterations_max"] <= 10
+    tip = out["histories"]["tip_displacement"][out["last_cycle"]]
+    assert tip[:, 0].min() < -0.05 * np.abs(tip[:, 1]).max()                 # the tip draws back as it bends
+    assert a["tip_peak"] < s["tip_peak"]
+
+
+def test_the_reduced_plies_follow_the_full_ones_in_a_large_static_bend(seed_a3_large):
+    """The swim's nonlinear reduced fin (its Krylov basis, the modal derivatives of four Ritz
+    vectors, the force on a sample of elements) under the fin's weight made to bend the tip by
+    25 % of the length: its tip within 0.5 % of the full plies' (measured on A-5L: 0.01 %, 0.04 %
+    along the fin; the linear basis alone gives 9 % of the deflection)."""
+    from fincli import hyperreduced, nonlinear as nl
+    from fincli.fem import ordering
+    from fincli.flow.sheet import Sheet
+    from fincli.swim import LOAD_SHAPES, krylov_basis
+
+    case, s = seed_a3_large
+    sheet = Sheet.of(case.fin.length, 16)
+    Wq = s.normal_rows(sheet.s_q)[0]
+    shapes = np.polynomial.legendre.legvander(2 * sheet.s_q / sheet.c - 1, LOAD_SHAPES - 1) * sheet.ds_q[:, None]
+    V1 = krylov_basis(s, np.hstack([s.fs_basis.T, Wq.T @ shapes]), 2)
+    ix, iy = s.tip_dofs()
+    tip = np.zeros((2, s.n_u))
+    tip[0, ix] = tip[1, iy] = 1.0
+    tl, lu = s.large(), s.factor("K")
+    rom, _ = hyperreduced.build(tl, V1, s.K, s.M, lu.solve, tip, case.fin.length)
+    w = s.weight_load[s.u_free]
+    f = -w * 0.25 * case.fin.length / abs(lu.solve(w)[iy])
+    nn = len(s.u_nodes)
+
+    def full(x):
+        u = np.zeros(2 * nn)
+        u[s.u_free] = x
+        return u.reshape(-1, 2)
+
+    prob = nl.Problem(lambda x, lam: tl.force_free(x) - lam * f,
+                      lambda x, lam: ordering.LU(tl.tangent(full(x))[1], s.order("u")),
+                      lambda lam: lam * np.linalg.norm(f))
+    xf = nl.load_steps(prob, np.zeros(s.n_u), 4, lu=lu).final
+
+    class Dense:
+        def __init__(self, K):
+            self.K = K
+
+        def solve(self, b):
+            return np.linalg.solve(self.K, b)
+
+    fr = rom.V.T @ f
+    probr = nl.Problem(lambda q, lam: rom.force(q) - lam * fr, lambda q, lam: Dense(rom.tangent(q)[1]),
+                       lambda lam: lam * np.linalg.norm(fr))
+    xr = rom.V @ nl.load_steps(probr, np.zeros(rom.size), 4).final
+    assert xr[iy] == pytest.approx(xf[iy], rel=5e-3)
+    assert xr[ix] == pytest.approx(xf[ix], rel=2e-2)
+
+
+def test_swim_command_with_large_deflection(tmp_path):
+    """`fin swim --deflection large` says so, prints its Newton iterations and its reduced fin's
+    check, and keeps them in /swim; with small, a tip beyond 10 % of the length names
+    --deflection large; fin dynamic refuses large in one line."""
+    cfg = ROOT / "configs" / "A-2L.yaml"
+    opts = ["--fin-size", 1.45e-3, "--far-size", 0.4, "--mesh-dir", tmp_path, "--cycles", 2, "--steps-per-cycle", 64]
+    r = fin("swim", cfg, "-o", tmp_path / "s.h5", *opts)
+    assert r.returncode == 0, r.stderr
+    assert "run with --deflection large" in r.stderr
+    r = fin("swim", cfg, "-o", tmp_path / "l.h5", "--deflection", "large", *opts)
+    assert r.returncode == 0, r.stderr
+    assert "large deflection" in r.stdout and "Newton iterations a step" in r.stdout
+    assert "--deflection large" not in r.stderr
+    with h5py.File(tmp_path / "l.h5") as f:
+        a = f["swim"].attrs
+        assert a["deflection"] == "large" and 0 < a["structure_error_estimate"] < 0.05
+        assert a["newton_iterations"] >= 1
+    r = fin("dynamic", cfg, "-o", tmp_path / "d.h5", "--deflection", "large", "--mesh-dir", tmp_path)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "fin swim" in r.stderr

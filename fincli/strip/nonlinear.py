@@ -59,13 +59,40 @@ class TotalLagrangian:
     wdet: np.ndarray
     n_nodes: int
     pattern: asm.Pattern
+    free: np.ndarray               # the free dofs (interleaved numbering of every dof)
 
     @classmethod
-    def of(cls, nodes: np.ndarray, tri6: np.ndarray, D: np.ndarray, pattern: asm.Pattern) -> "TotalLagrangian":
+    def of(cls, nodes: np.ndarray, tri6: np.ndarray, D: np.ndarray, pattern: asm.Pattern,
+           free: np.ndarray) -> "TotalLagrangian":
         J, det = affine_jacobians(nodes, tri6[:, :3])
         inv = inverse_2x2(J, det)                                   # [e, r, a] = dxi_r / dX_a
         G = np.einsum("qir,era->eqia", _DN, inv)
-        return cls(tri6, np.ascontiguousarray(D), G, np.abs(det)[:, None] * _W[None], len(nodes), pattern)
+        return cls(tri6, np.ascontiguousarray(D), G, np.abs(det)[:, None] * _W[None], len(nodes), pattern, free)
+
+    # -- on the free dofs, element by element (the reduced model's, `hyperreduced`)
+
+    @property
+    def element_dofs(self) -> np.ndarray:
+        """(ne, 12): each element's dofs (node-major, 2 i + c) in the free numbering, -1 if supported."""
+        m = asm.reduced_numbering(2 * self.n_nodes, self.free)
+        return m[(2 * self.tri6[:, :, None] + np.arange(2)).reshape(len(self.tri6), 12)]
+
+    def kernel(self, elements: np.ndarray):
+        """on(ue (k, 12), tangent) -> the internal forces (k, 12) of `elements` at their
+        displacements ue and, with `tangent`, their tangents (k, 12, 12)."""
+        G, w, D = (np.ascontiguousarray(a[elements]) for a in (self.G, self.wdet, self.D))
+
+        def on(ue: np.ndarray, tangent: bool):
+            fe, Ke, _ = _kernel(np.ascontiguousarray(ue.reshape(-1, 6, 2)), G, w, D, 2 if tangent else 1)
+            return fe.reshape(len(ue), 12), (Ke if tangent else None)
+
+        return on
+
+    def force_free(self, x: np.ndarray) -> np.ndarray:
+        """f_int on the free dofs at the free displacement x."""
+        u = np.zeros(2 * self.n_nodes)
+        u[self.free] = x
+        return self.force(u.reshape(-1, 2))[self.free]
 
     def energy(self, u: np.ndarray) -> float:
         """The strain energy int S : E / 2 [J per metre of span]."""
@@ -233,38 +260,20 @@ def _rotation(phi: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def static_large(sys_, tip_force, pressure: float, gravity: bool, tip_moment: float, status=None):
-    """`fin static` with `deflection: large` on the strip: the dead tip force and weight, the
-    pressure following the top face and the tip moment turning with the tip section, in load
-    steps with Newton (`nonlinear`). Returns (u on every dof, the supports' reactions f_int -
-    f_ext there, info): info holds the load path's steps and iterations, the strain energy and
-    the load's work along the path (trapezoids over the steps)."""
+def static_large(sys_, f_dead: np.ndarray, L: sp.csr_matrix, couple: "SectionCouple | None", tip_nodes: np.ndarray,
+                 status=None):
+    """`fin static` with `deflection: large` on the strip (`StripSystem.static_large` makes the
+    loads): the dead loads f_dead (every dof), the pressure's follower matrix L (f = L x), the tip
+    couple turning with the tip section, in load steps with Newton (`nonlinear`). Returns (u on
+    every dof, the supports' reactions f_int - f_ext there, info): info holds the load path's
+    steps and iterations, the strain energy, the load's work along the path (trapezoids over the
+    steps) and the tip section's turn (`section_rotation` of tip_nodes, followed along the path)."""
     from .. import nonlinear as nl
     from ..fem import ordering
-    from .system import G as _G
-    from .system import edge_loads, moment_loads, tip_edges
 
-    edges, normals, _ = sys_.outline
     nodes = sys_.u_nodes
     nn = len(nodes)
     free = sys_.u_free
-    f_dead = np.zeros(2 * nn)
-    tip = tip_edges(sys_)
-    if np.any(tip_force):
-        e = edges[tip]
-        height = np.linalg.norm(nodes[e[:, 1]] - nodes[e[:, 0]], axis=1).sum()
-        f_dead += edge_loads(sys_, tip, np.broadcast_to(np.asarray(tip_force, float) / height, (len(tip), 2)))
-    if gravity:
-        f_dead += -_G * sys_.weight_load
-    L = sp.csr_matrix((2 * nn, 2 * nn))
-    if pressure:
-        top = np.flatnonzero(normals[:, 1] > 0.5)
-        L = follower_matrix(nodes, edges[top], normals[top], pressure)
-    couple = None
-    if tip_moment:
-        fm = moment_loads(sys_, tip, tip_moment).reshape(-1, 2)
-        tn = np.unique(edges[tip])
-        couple = SectionCouple(tn, nodes[tn] - nodes[tn].mean(axis=0), fm[tn])
     X = nodes.ravel()
     Lff = L[free][:, free].tocsr()
     tl = sys_.large()
@@ -297,7 +306,7 @@ def static_large(sys_, tip_force, pressure: float, gravity: bool, tip_moment: fl
     f_ref = f_ext(np.zeros(2 * nn), 1.0)                     # the load on the undeformed fin
     prob = nl.Problem(residual, factor, lambda lam: lam * float(np.linalg.norm(f_ref[free])))
     lu = sys_.factor("K")
-    steps = _load_steps(sys_, full(lu.solve(f_ref[free])))
+    steps = _load_steps(sys_, full(lu.solve(f_ref[free])), tip_nodes)
     path = nl.load_steps(prob, np.zeros(len(free)), steps, status=status, lu=lu)
     u = full(path.final)
     r = tl.force(u.reshape(-1, 2)) - f_ext(u, 1.0)
@@ -306,23 +315,18 @@ def static_large(sys_, tip_force, pressure: float, gravity: bool, tip_moment: fl
     for a, b, xa, xb in zip(path.lam[:-1], path.lam[1:], path.x[:-1], path.x[1:]):   # trapezoids along the path
         ua, ub = full(xa), full(xb)
         work += 0.5 * float((f_ext(ua, a) + f_ext(ub, b)) @ (ub - ua))
-    tn = np.unique(edges[tip])
-    X0 = nodes[tn] - nodes[tn].mean(axis=0)
-    turns = np.unwrap([section_rotation(X0, nodes[tn] + full(x).reshape(-1, 2)[tn])[0] for x in path.x])
+    X0 = nodes[tip_nodes] - nodes[tip_nodes].mean(axis=0)
+    turns = np.unwrap([section_rotation(X0, nodes[tip_nodes] + full(x).reshape(-1, 2)[tip_nodes])[0] for x in path.x])
     info = {"steps": len(path.lam) - 1, "iterations": int(sum(path.iterations)), "cuts": path.cuts,
             "energy": tl.energy(u.reshape(-1, 2)), "work": work, "rotation": float(turns[-1])}
     return u, r, info
 
 
-def _load_steps(sys_, u_lin: np.ndarray) -> int:
+def _load_steps(sys_, u_lin: np.ndarray, tip_nodes: np.ndarray) -> int:
     """Load steps to begin with, from the linear solution: one per tenth of the fin's length of
     tip deflection and one per 0.3 rad of tip rotation (Newton's steps then cut or grow)."""
-    from .system import tip_edges
-
-    edges, _, _ = sys_.outline
     U = u_lin.reshape(-1, 2)
-    tn = np.unique(edges[tip_edges(sys_)])
-    y = sys_.u_nodes[tn, 1] - sys_.u_nodes[tn, 1].mean()
-    phi = abs(float(np.polyfit(y, U[tn, 0], 1)[0]))
+    y = sys_.u_nodes[tip_nodes, 1] - sys_.u_nodes[tip_nodes, 1].mean()
+    phi = abs(float(np.polyfit(y, U[tip_nodes, 0], 1)[0]))
     L = sys_.case.fin.length
     return int(max(1, np.ceil(np.abs(U[sys_.tip]).max() / (0.1 * L)), np.ceil(phi / 0.3)))

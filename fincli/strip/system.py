@@ -52,6 +52,7 @@ class StripSystem(model.System):
     water: PoolWater | None = field(default=None, repr=False)   # force_rows: R_x, R_y, M_z
     patterns: dict = field(default_factory=dict, repr=False)  # asm.Pattern of "fin", "water"; "link"
     _orders: dict = field(default_factory=dict, repr=False)
+    _finder: object = field(default=None, repr=False)
     _factors: dict = field(default_factory=dict, repr=False)
     _K_full: sp.csr_matrix | None = field(default=None, repr=False)
 
@@ -125,14 +126,22 @@ class StripSystem(model.System):
     def normal_rows(self, s: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix]:
         """u_y and du_y/dx of the P2 fin at x = x_root + s, half way up the stack that lies there
         (the stack thins at each ply drop; bending moves every point of a section alike)."""
+        _, uy, _, uy_x = self.midline_rows(s, components=(1,))
+        return uy, uy_x
+
+    def midline_rows(self, s: np.ndarray, components=(0, 1)) -> tuple:
+        """Rows (len(s), n_u) of u_x, u_y, du_x/dx, du_y/dx at the mid-line points of `normal_rows`
+        (None for a component not asked for): the deformed mid-line of a large deflection."""
         f = self.case.fin
         x = f.root[0] + np.clip(np.asarray(s, float), 0.0, f.length * (1 - 1e-9))
         height = sum(p.thickness * (x < f.root[0] + p.length * (1 - 1e-12)) for p in f.layers)
         y = f.root[1] + 0.5 * np.maximum(height, f.layers[0].thickness)
-        from matplotlib.tri import Triangulation
-
         corners = self.tri6[:, :3]
-        t = Triangulation(self.u_nodes[:, 0], self.u_nodes[:, 1], corners).get_trifinder()(x, y)
+        if self._finder is None:                          # the fin's triangle finder, made once
+            from matplotlib.tri import Triangulation
+
+            self._finder = Triangulation(self.u_nodes[:, 0], self.u_nodes[:, 1], corners).get_trifinder()
+        t = self._finder(x, y)
         if np.any(t < 0):
             raise ValueError("a point of the fin's mid-line lies outside its elements")
         J, det = affine_jacobians(self.u_nodes, corners[t])
@@ -142,13 +151,15 @@ class StripSystem(model.System):
         N, dN = p2_shape(xi)                                   # at each point's own xi
         dNdx = np.einsum("nkj,nj->nk", dN, inv[:, :, 0])       # d/dx = dN/dxi . dxi/dx
         rows = np.repeat(np.arange(len(x)), 6)
-        cols = (2 * self.tri6[t] + 1).ravel()
         u_map = asm.reduced_numbering(2 * len(self.u_nodes), self.u_free)
-        keep = u_map[cols] >= 0
         shape = (len(x), self.n_u)
-        W = sp.csr_matrix((N.ravel()[keep], (rows[keep], u_map[cols][keep])), shape=shape)
-        Wx = sp.csr_matrix((dNdx.ravel()[keep], (rows[keep], u_map[cols][keep])), shape=shape)
-        return W, Wx
+        out = [None] * 4
+        for c in components:
+            cols = (2 * self.tri6[t] + c).ravel()
+            keep = u_map[cols] >= 0
+            out[c] = sp.csr_matrix((N.ravel()[keep], (rows[keep], u_map[cols][keep])), shape=shape)
+            out[2 + c] = sp.csr_matrix((dNdx.ravel()[keep], (rows[keep], u_map[cols][keep])), shape=shape)
+        return tuple(out)
 
     # -- what a run keeps and writes
 
@@ -212,14 +223,31 @@ class StripSystem(model.System):
             from .nonlinear import TotalLagrangian
 
             D, _ = ply_matrices(self.case)
-            self._factors["large"] = TotalLagrangian.of(self.u_nodes, self.tri6, D[self.ply_of - 1], self.patterns["fin"])
+            self._factors["large"] = TotalLagrangian.of(self.u_nodes, self.tri6, D[self.ply_of - 1], self.patterns["fin"],
+                                                        self.u_free)
         return self._factors["large"]
 
     def static_large(self, tip_force=(0.0, 0.0), pressure: float = 0.0, gravity: bool = False,
                      tip_moment: float = 0.0, loads: dict | None = None, status=None) -> StaticResult:
-        from .nonlinear import static_large
+        """The dead tip force and weight, the top-face pressure following the face, the tip moment a
+        couple turning with the tip section (`strip.nonlinear`)."""
+        from .nonlinear import SectionCouple, follower_matrix, static_large
 
-        u, r, info = static_large(self, tip_force, pressure, gravity, tip_moment, status)
+        edges, normals, _ = self.outline
+        nodes = self.u_nodes
+        n = 2 * len(nodes)
+        tip = tip_edges(self)
+        f_dead = load_vector(self, tip_force, 0.0, gravity)
+        L = sp.csr_matrix((n, n))
+        if pressure:
+            top = np.flatnonzero(normals[:, 1] > 0.5)
+            L = follower_matrix(nodes, edges[top], normals[top], pressure)
+        tn = np.unique(edges[tip])
+        couple = None
+        if tip_moment:
+            fm = moment_loads(self, tip, tip_moment).reshape(-1, 2)
+            couple = SectionCouple(tn, nodes[tn] - nodes[tn].mean(axis=0), fm[tn])
+        u, r, info = static_large(self, f_dead, L, couple, tn, status)
         return static_result(self, u, r, None, loads or {}, info)
 
     def set_constants(self, case: Case) -> None:

@@ -1,0 +1,206 @@
+"""The fin's nonlinear reduced model (`fin swim` with `fin.deflection: large`): a basis that can
+bend far, and its internal force evaluated on a few elements.
+
+Basis. The linear swim's Krylov basis V_1 (`swim.krylov_basis`) cannot follow a large bend: a
+fin whose tip turns by half a radian shortens along its length by a quadratic function of its
+bending, which no combination of bending shapes gives, so the stiff plies' stretch locks the
+reduced fin (a static check on a 0.8 m strip under its weight: V_1 gives 9 % of the tip
+deflection the full model gives at 10 % of the length). The static modal derivatives of the
+leading Ritz vectors phi_i of V_1 (Idelsohn & Cardona 1985),
+
+    K theta_ij = -f_2(phi_i, phi_j),      f_int(u) = K u + f_2(u, u) + (higher terms),
+
+are those shortenings; with them, V = [V_1, theta] K-orthonormal, the same check is within 1e-7 of
+the full model from 10 to 36 % of the length. f_2 is the internal force's symmetric quadratic
+part, f_2(a, b) = [f(a + b) + f(-a - b) - f(a - b) - f(b - a)] / 8 (exact for the total
+Lagrangian plies, whose force is a cubic polynomial in u).
+
+Reduced force. On u = V q, Galerkin's f_r(q) = V^T f_int(V q) needs every element at every
+iteration; instead it is summed over a few elements with weights (energy-conserving sampling
+and weighting, Farhat, Avery, Chapman & Cortial 2014):
+
+    f_r(q) = sum_{e in E} w_e V_e^T f_e(V_e q),   w_e >= 0,
+
+the weights the non-negative least squares fit, greedy, of the sum over all elements on training
+states: the quadratic manifold u = sum eta_i phi_i + sum eta_i eta_j theta_ij of the leading Ritz
+vectors at tip deflections up to half the fin's length, and the Ritz vectors at a small one (the
+linear limit). With w >= 0 the sampled force is that of a strain energy, a sum of the elements'
+own: a stable fin stays stable. (Fitting only the nonlinear part f_e - K_e u_e, with the linear
+part exact, the first version, lost that: its tangent went indefinite at a tenth of the length
+and Newton's steps failed.)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import nnls
+
+RITZ = 4                   # leading Ritz vectors whose modal derivatives join the basis
+FIT_TOLERANCE = 1e-5       # the weights' fit: |G w - b| <= FIT_TOLERANCE |b| on the training states
+BATCH = 32                 # elements the greedy adds at a time
+AMPLITUDES = (0.25, 0.5)  # training tip deflections of each Ritz vector, in fin lengths ...
+MIXTURES = 6               # ... and random mixtures of them
+
+
+@dataclass
+class ReducedNonlinear:
+    """The reduced internal force of a large-deflection model on the K-orthonormal basis V (n, m).
+
+    elements (k,) and weights (k,): the sample; Ve (k, nd, m): V's rows at their dofs (zero for a
+    supported dof); kernel(elements) -> on(ue (k, nd), tangent) -> (f_e, K_e or None): the model's
+    element force and tangent on the sample."""
+
+    V: np.ndarray
+    elements: np.ndarray
+    weights: np.ndarray
+    Ve: np.ndarray
+    kernel: object
+    linear: int                    # the first `linear` columns of V are the linear basis
+
+    @property
+    def size(self) -> int:
+        return self.V.shape[1]
+
+    def __post_init__(self):
+        k, nd, m = self.Ve.shape
+        self._wV = (self.weights[:, None, None] * self.Ve).reshape(k * nd, m)
+        self._on = self.kernel(self.elements)               # the model's kernel on the sample
+
+    def force(self, q: np.ndarray) -> np.ndarray:
+        """f_r(q) (m,)."""
+        fe, _ = self._on(self.Ve @ q, False)
+        return self._wV.T @ fe.ravel()
+
+    def tangent(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(f_r(q), df_r/dq (m, m))."""
+        fe, Kt = self._on(self.Ve @ q, True)
+        k, nd, m = self.Ve.shape
+        return self._wV.T @ fe.ravel(), self._wV.T @ np.matmul(Kt, self.Ve).reshape(k * nd, m)
+
+
+def quadratic_force(force, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """f_2(a, b), the symmetric quadratic part of force(u) (free dofs): exact for a cubic force."""
+    return (force(a + b) + force(-a - b) - force(a - b) - force(b - a)) / 8.0
+
+
+def modal_derivatives(force, solve, Phi: np.ndarray, scale: float) -> np.ndarray:
+    """theta_ij = -K^-1 f_2(phi_i, phi_j), i <= j, for the columns of Phi each scaled to 1 in its
+    largest entry (f_2 taken at `scale` times that, where the force's round-off is small against
+    its quadratic part, and scaled back)."""
+    P = Phi / np.abs(Phi).max(axis=0) * scale
+    out = []
+    for i in range(P.shape[1]):
+        for j in range(i, P.shape[1]):
+            out.append(-solve(quadratic_force(force, P[:, i], P[:, j])) / scale ** 2)
+    return np.column_stack(out) if out else np.zeros((Phi.shape[0], 0))
+
+
+def training_states(Phi: np.ndarray, Theta: np.ndarray, tip_rows: np.ndarray, length: float,
+                    mixtures: int = 10, seed: int = 0) -> np.ndarray:
+    """States (n, s) on the quadratic manifold, the second-order static response
+    u = sum_i eta_i phi_i + sum_i eta_i^2 theta_ii + 2 sum_{i<j} eta_i eta_j theta_ij (the phi
+    and the theta of `modal_derivatives`, phi scaled to 1 in its largest entry): each phi alone
+    at +-AMPLITUDES fin lengths of tip deflection, and `mixtures` random mixtures."""
+    Phi = Phi / np.abs(Phi).max(axis=0)
+    tips = np.maximum(np.abs(tip_rows @ Phi).max(axis=0), 1e-300)
+    r = Phi.shape[1]
+    pairs = [(i, j) for i in range(r) for j in range(i, r)]
+    etas = [sign * a * length / tips[i] * np.eye(r)[i] for i in range(r) for a in AMPLITUDES for sign in (1, -1)]
+    rng = np.random.default_rng(seed)
+    for _ in range(mixtures):
+        e = rng.standard_normal(r) / tips
+        etas.append(e / np.abs(tip_rows @ (Phi @ e)).max() * rng.uniform(0.1, max(AMPLITUDES)) * length)
+    out = []
+    for eta in etas:
+        u = Phi @ eta
+        if Theta.shape[1]:
+            u = u + Theta @ np.array([eta[i] * eta[j] * (1 if i == j else 2) for i, j in pairs])
+        out.append(u)
+    return np.column_stack(out)
+
+
+def fit_weights(G: np.ndarray, tol: float = FIT_TOLERANCE, batch: int = BATCH):
+    """Sparse non-negative w with |G w - b| <= tol |b|, b = G 1 (every element once): the greedy
+    non-negative least squares of ECSW (Chapman, Avery, Collins & Farhat 2017), the elements
+    whose columns best meet the residual added `batch` at a time and the weights of the sample
+    refitted by NNLS (Lawson & Hanson), the elements it gives no weight dropped. Returns
+    (elements, weights, the relative residual)."""
+    b = G.sum(axis=1, dtype=np.float64)
+    nb = float(np.linalg.norm(b))
+    if nb == 0.0:
+        return np.zeros(0, int), np.zeros(0), 0.0
+    norms = np.linalg.norm(G, axis=0).astype(np.float64)
+    norms[norms == 0] = np.inf
+    active, w, r = np.zeros(0, int), np.zeros(0), b.copy()
+    while np.linalg.norm(r) > tol * nb and len(active) < G.shape[0]:
+        score = (G.T @ r.astype(G.dtype)).astype(np.float64) / norms
+        score[active] = -np.inf
+        new = np.argsort(score)[::-1][:batch]
+        new = new[score[new] > 0]
+        if not len(new):
+            break
+        active = np.concatenate([active, new])
+        Ga = G[:, active].astype(np.float64)
+        w, _ = nnls(Ga, b, maxiter=50 * len(active))
+        keep = w > 0
+        active, w = active[keep], w[keep]
+        r = b - Ga[:, keep] @ w
+    return active, w, float(np.linalg.norm(r) / nb)
+
+
+def element_projections(large, V: np.ndarray, states: np.ndarray) -> np.ndarray:
+    """G (s m, ne): for each state and element, V_e^T f_e(u_e), the element's share of the reduced
+    internal force, each state's rows scaled by the largest of its sum."""
+    dofs = large.element_dofs
+    Ve = _element_rows(V, dofs)
+    on = large.kernel(np.arange(len(dofs)))
+    blocks = []
+    for u in states.T:
+        fe = on(_element_values(u, dofs), False)[0]
+        g = np.einsum("kdm,kd->mk", Ve, fe)
+        blocks.append((g / max(np.abs(g.sum(axis=1)).max(), 1e-300)).astype(np.float32))
+    return np.vstack(blocks)
+
+
+def _element_rows(V: np.ndarray, dofs: np.ndarray) -> np.ndarray:
+    """V's rows at each element's dofs (ne, nd, m), zero where a dof is supported (-1)."""
+    out = V[np.maximum(dofs, 0)]
+    out[dofs < 0] = 0.0
+    return out
+
+
+def _element_values(u: np.ndarray, dofs: np.ndarray) -> np.ndarray:
+    out = u[np.maximum(dofs, 0)]
+    out[dofs < 0] = 0.0
+    return out
+
+
+def build(large, V1: np.ndarray, K, M, solve, tip_rows: np.ndarray, length: float, ritz: int = RITZ,
+          tol: float = FIT_TOLERANCE, status=None) -> tuple[ReducedNonlinear, dict]:
+    """The nonlinear reduced model on the linear basis V1 (n, m1), K-orthonormal. large: the
+    model's large-deflection object (`force_free(x)` on the free dofs, `element_dofs` (ne, nd) in the
+    free numbering, `kernel(elements)` -> on(ue, tangent)); K, M the linear stiffness and mass; solve:
+    K^-1; tip_rows (2, n) the tip's displacement rows. Returns (the model, what it took)."""
+    from . import reduced
+
+    say = status or (lambda m: None)
+    n, m1 = V1.shape
+    Mr = V1.T @ (M @ V1)
+    w2, Y = np.linalg.eigh(0.5 * (Mr + Mr.T))                   # K_r = I: the Ritz vectors of the largest M
+    Phi = V1 @ Y[:, np.argsort(w2)[::-1][:min(ritz, m1)]]
+    Theta = modal_derivatives(large.force_free, solve, Phi, 1e-2 * length)
+    cols, kcols = reduced.Columns(n), reduced.Columns(n)
+    cols.add(V1)
+    kcols.add(K @ V1)
+    T, _ = reduced.orthonormalise(Theta, cols, kcols, K)
+    V = np.hstack([V1, T])
+    states = training_states(Phi, Theta, tip_rows, length, MIXTURES)
+    G = element_projections(large, V, np.hstack([states, Phi / np.abs(Phi).max(axis=0) * 1e-3 * length]))
+    elements, weights, err = fit_weights(G, tol)
+    say(f"large deflection: {V.shape[1]} vectors ({m1} linear, {T.shape[1]} modal derivatives), the internal "
+        f"force on {len(elements)} of {len(large.element_dofs)} elements (fit {err:.1e})")
+    rom = ReducedNonlinear(V, elements, weights, _element_rows(V, large.element_dofs[elements]), large.kernel, m1)
+    return rom, {"linear": m1, "derivatives": T.shape[1], "sample": len(elements), "fit": err,
+                 "elements": len(large.element_dofs)}
