@@ -314,3 +314,88 @@ def test_swim_command_with_large_deflection(tmp_path):
         assert a["newton_iterations"] >= 1
     r = fin("dynamic", cfg, "-o", tmp_path / "d.h5", "--deflection", "large", "--mesh-dir", tmp_path)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "fin swim" in r.stderr
+
+
+# ----------------------------------------------------------------------------- the 3D plate
+
+B3 = 0.05                                # the 3D strip's width [m]
+
+
+@pytest.fixture(scope="module")
+def plate_strip():
+    """The same strip as a plate 0.8 x 0.05 m (40 x 2 MITC4), nu = 0 (no anticlastic bending: the
+    plate is the beam, EI = E h^3 b / 12)."""
+    from fincli.plate import mesh as pm
+    from fincli.plate.system import assemble as plate_assemble
+
+    text = (f"model: 3d\nname: plate\nfin:\n  thickness: {H}\n  deflection: large\n"
+            f"  planform: {{outline: [[0, {-B3 / 2}], [0, {B3 / 2}], [{L}, {B3 / 2}], [{L}, {-B3 / 2}]]}}\n"
+            f"  layers:\n    - {{length: {L}, angle: 0}}\n"
+            f"materials:\n  ply:\n    orthotropic: {{E1: {E}, E2: {E}, E3: {E}, G12: {E / 2}, G13: {E / 2}, "
+            f"G23: {E / 2}, nu12: 0, nu13: 0, nu23: 0, density: 2700}}\n")
+    case = parse_case(text, "<plate>")
+    return plate_assemble(case, pm.rectangle(case, 40, 2))
+
+
+@pytest.mark.parametrize("k", [1.0, 10.0])
+def test_plate_under_a_dead_tip_force_against_the_elastica(plate_strip, k):
+    """P L^2 / EI = 1 and 10 on the plate (its director turned by the exact rotation): both tip
+    displacements within 1 % of the elastica (measured: 0.02 % and 0.03 %)."""
+    P = -k * EI * B3 / L ** 2
+    res = static.solve(plate_strip, None, (0.0, P))
+    want = elastica(P=P / B3)
+    assert res.tip_displacement[[0, 1]] == pytest.approx(want, rel=0.01)
+    assert abs(res.tip_displacement[2]) < 1e-9 * L
+
+
+def test_plate_tip_moment_bends_a_quarter_circle(plate_strip):
+    """M = (pi / 2) EI / L (a couple about the span that turns with the tip in this planar bend):
+    a quarter circle, the tip at (2 / pi - 1, 2 / pi) L and turned by pi / 2, within 1e-3 L and
+    1e-3 rad (measured: 1.4e-4 L, 4.4e-4 rad). (The director's rotation vector, |beta| < pi,
+    leaves the half and the full circle to the 2D strip.)"""
+    M = 0.5 * np.pi * EI * B3 / L
+    res = static.solve(plate_strip, None, (0.0, 0.0), tip_moment=M)
+    want = np.array([(2 / np.pi - 1) * L, 2 * L / np.pi])
+    assert np.abs(res.tip_displacement[[0, 1]] - want).max() < 1e-3 * L
+    assert res.tip_rotation[1] == pytest.approx(0.5 * np.pi, abs=1e-3)
+
+
+def test_plate_follower_pressure_against_the_elastica(plate_strip):
+    """A uniform pressure on the top face along its deformed normal, q L^3 / EI = 4: within 1 % of
+    the elastica under a normal load (measured: 0.04 %)."""
+    q = 4.0 * EI / L ** 3                  # the pressure [Pa]: per metre of width, the strip's EI's load
+    res = static.solve(plate_strip, None, (0.0, 0.0), pressure=q)
+    assert res.tip_displacement[[0, 1]] == pytest.approx(elastica(q=q), rel=0.01)
+
+
+def test_plate_linear_limit_and_rigid_turns(plate_strip):
+    """At 1e-6 of the first elastica load the plate's large deflection is its linear one within
+    1e-6; turned as a rigid body by 60 degrees about the span or about the fin's axis it stores no
+    strain and feels no force (1e-12 of the linear model's), and at no displacement its tangent is
+    the linear K."""
+    s = plate_strip
+    small = assemble_plate_small(s)
+    P = -1e-6 * EI * B3 / L ** 2
+    a, b = static.solve(s, None, (0.0, P)), static.solve(small, None, (0.0, P))
+    assert np.abs(a.tip_displacement - b.tip_displacement).max() <= 1e-6 * np.abs(b.tip_displacement).max()
+    lp = s.large()
+    P3 = s.mesh.points
+    X = np.stack([P3[:, 0], np.zeros(len(P3)), P3[:, 1]], 1)
+    phi = np.radians(60)
+    c, sn = np.cos(phi), np.sin(phi)
+    for R, beta in ((np.array([[c, -sn, 0], [sn, c, 0], [0, 0, 1]]), (-phi, 0.0)),
+                    (np.array([[1, 0, 0], [0, c, -sn], [0, sn, c]]), (0.0, phi))):
+        Ur = X @ R.T - X
+        u = np.zeros((len(P3), 5))
+        u[:, 0], u[:, 2], u[:, 1], u[:, 3], u[:, 4] = Ur[:, 0], Ur[:, 1], Ur[:, 2], beta[0], beta[1]
+        lin = s.K_full @ u.ravel()
+        assert lp.energy(u.ravel()) < 1e-12 * 0.5 * u.ravel() @ lin
+        assert np.abs(lp.force(u.ravel())).max() < 1e-12 * np.abs(lin).max()
+    K0 = lp.tangent(np.zeros(s.K_full.shape[0]))[1]
+    assert abs(K0 - s.K_full).max() < 1e-12 * abs(s.K_full).max()
+
+
+def assemble_plate_small(s):
+    from fincli.plate.system import assemble as plate_assemble
+
+    return plate_assemble(with_values(s.case, {"fin.deflection": "small"}), s.mesh)

@@ -239,12 +239,68 @@ class PlateSystem(model.System):
     def static_result(self, u: np.ndarray, r: np.ndarray, f: np.ndarray, loads: dict) -> StaticResult:
         return static_result(self, u, r, f, loads)
 
+    # -- large deflection (`fin.deflection: large`)
+
+    def large(self):
+        """The geometrically exact plate (`plate.nonlinear`), made once."""
+        if "large" not in self._factors:
+            from .nonlinear import LargePlate
+
+            self._factors["large"] = LargePlate.of(self.mesh, _laminate_fields(self.laminates, self.mesh),
+                                                   self.patterns["fin"], self.u_free)
+        return self._factors["large"]
+
     def static_large(self, tip_force=(0.0, 0.0), pressure: float = 0.0, gravity: bool = False,
                      tip_moment: float = 0.0, loads: dict | None = None, status=None) -> StaticResult:
-        from ..config import ConfigError
+        """The tip force and the weight dead, the tip moment on beta_x (the couple about the span
+        axis that turns with the tip in a planar bend), the pressure along the deformed top face's
+        normal, in load steps with Newton (`nonlinear`)."""
+        from .. import nonlinear as nl
+        from .nonlinear import director, pressure_load
 
-        raise ConfigError(self.case.source, "fin.deflection", "large is not yet available for the 3D plate "
-                                                              "(model: 3d); the 2D strip has it")
+        lp = self.large()
+        free = self.u_free
+        f_dead = load_vector(self, tip_force, 0.0, gravity, tip_moment)
+        K = self.K_full
+
+        def full(x):
+            u = np.zeros(K.shape[0])
+            u[free] = x
+            return u
+
+        def f_ext(u, lam):
+            return lam * (f_dead + (pressure_load(self.mesh, u, pressure)[0] if pressure else 0.0))
+
+        def residual(x, lam):
+            u = full(x)
+            return lp.force(u)[free] - f_ext(u, lam)[free]
+
+        def factor(x, lam):
+            u = full(x)
+            Kt = lp.tangent(u)[1]
+            if pressure and lam:
+                Kt = Kt - lam * pressure_load(self.mesh, u, pressure, stiffness=True)[1]
+            return ordering.LU(Kt[free][:, free].tocsr(), self.order("u"), scaled=True)
+
+        f_ref = f_ext(np.zeros(K.shape[0]), 1.0)
+        lu = self.factor("K")
+        lin = full(lu.solve(f_ref[free])).reshape(-1, DOF)
+        L = self.case.fin.planform.length
+        steps = int(max(1, np.ceil(np.abs(lin[self.tip, W]) / (0.1 * L)), np.ceil(np.abs(lin[self.tip, BX]) / 0.3)))
+        path = nl.load_steps(nl.Problem(residual, factor, lambda lam: lam * float(np.linalg.norm(f_ref[free]))),
+                             np.zeros(len(free)), steps, status=status, lu=lu)
+        u = full(path.final)
+        r = lp.force(u) - f_ext(u, 1.0)
+        r[free] = 0.0
+        work = 0.0
+        for a, b, xa, xb in zip(path.lam[:-1], path.lam[1:], path.x[:-1], path.x[1:]):
+            ua, ub = full(xa), full(xb)
+            work += 0.5 * float((f_ext(ua, a) + f_ext(ub, b)) @ (ub - ua))
+        tips = np.array([director(full(x).reshape(-1, DOF)[self.tip, [BX, BZ]]) for x in path.x])
+        turns = (np.unwrap(np.arctan2(tips[:, 2], tips[:, 1])), np.unwrap(np.arctan2(-tips[:, 0], tips[:, 1])))
+        info = {"steps": len(path.lam) - 1, "iterations": int(sum(path.iterations)), "cuts": path.cuts,
+                "energy": lp.energy(u), "work": work, "rotation": np.array([turns[0][-1], turns[1][-1]])}
+        return static_result(self, u, r, None, loads or {}, info)
 
     def set_constants(self, case: Case) -> None:
         """K, M (on the free dofs and on every dof) and the laminates of `case`'s constants."""
@@ -383,22 +439,39 @@ STATIC_UNITS = {
 }
 
 
-def static_result(sys_: PlateSystem, u: np.ndarray, r: np.ndarray, f: np.ndarray, loads: dict) -> StaticResult:
+def static_result(sys_: PlateSystem, u: np.ndarray, r: np.ndarray, f: np.ndarray | None, loads: dict,
+                  large: dict | None = None) -> StaticResult:
     """The mid-plane's displacement and rotations on every node, the tip's, the root's reaction,
-    the load's work against the strain energy."""
+    the load's work against the strain energy. large: a large-deflection solve's info (f is then
+    None): the rotations are the director's turns about x and z (atan2(d_z, d_y), atan2(-d_x,
+    d_y)), the tip's followed along the load path, the energy the nonlinear plate's, the work
+    along the path."""
     free = sys_.u_free
-    rot = sys_.expand_rotation(u[free])
     disp = sys_.expand_u(u[free])
-    work = float(f @ u)
-    energy = float(0.5 * u[free] @ (sys_.K @ u[free]))
     reaction = root_reaction(sys_, r)
-    (ux, uy, uz), (tx, tz) = disp[sys_.tip], rot[sys_.tip]
+    if large is None:
+        rot = sys_.expand_rotation(u[free])
+        work = float(f @ u)
+        energy = float(0.5 * u[free] @ (sys_.K @ u[free]))
+        tip_rot = rot[sys_.tip].copy()
+    else:
+        from .nonlinear import director
+
+        d = director(u.reshape(-1, DOF)[:, [BX, BZ]])
+        rot = np.stack([np.arctan2(d[:, 2], d[:, 1]), np.arctan2(-d[:, 0], d[:, 1])], axis=1)
+        work, energy, tip_rot = large["work"], large["energy"], large["rotation"]
+    (ux, uy, uz), (tx, tz) = disp[sys_.tip], tip_rot
     summary = [f"{sys_.case.name}: tip deflection {uy * 1e3:.4f} mm (along x {ux * 1e3:.4g} mm, along z "
                f"{uz * 1e3:.4g} mm), tip rotation {tz:.5g} rad (bending), {tx:.4g} rad (twist)",
                "  root reaction: R_x, R_y, R_z " + ", ".join(f"{v:.4g}" for v in reaction[:3])
-               + " N; M_x, M_y, M_z " + ", ".join(f"{v:.4g}" for v in reaction[3:]) + " N m (about the root's middle)",
-               f"  work of the load {work:.6g} J, twice the strain energy {2 * energy:.6g} J"]
-    return StaticResult(disp, disp[sys_.tip].copy(), rot[sys_.tip].copy(), reaction, work, energy, loads,
+               + " N; M_x, M_y, M_z " + ", ".join(f"{v:.4g}" for v in reaction[3:]) + " N m (about the root's middle)"]
+    if large is None:
+        summary.append(f"  work of the load {work:.6g} J, twice the strain energy {2 * energy:.6g} J")
+    else:
+        summary += [f"  large deflection: {large['steps']} load steps, {large['iterations']} Newton iterations"
+                    + (f", {large['cuts']} steps cut" if large["cuts"] else ""),
+                    f"  work of the load along its path {work:.6g} J, strain energy {energy:.6g} J"]
+    return StaticResult(disp, disp[sys_.tip].copy(), np.asarray(tip_rot, float).copy(), reaction, work, energy, loads,
                         STATIC_UNITS, rot, summary)
 
 
