@@ -11,7 +11,12 @@ leading Ritz vectors phi_i of V_1 (Idelsohn & Cardona 1985),
     K theta_ij = -f_2(phi_i, phi_j),      f_int(u) = K u + f_2(u, u) + (higher terms),
 
 are those shortenings; with them, V = [V_1, theta] K-orthonormal, the same check is within 1e-7 of
-the full model from 10 to 36 % of the length. f_2 is the internal force's symmetric quadratic
+the full model from 10 to 36 % of the length. A plate's director turns with the cubes of its
+slopes too (tan beta = -w'): for it the third-order static responses of the Ritz vectors
+(`cubic_derivatives`) and the rotation fields of its first linear shapes on their own join the
+basis (without them the reduced plate locked in shear: 13 % off the full plate at a tenth of
+its length; with them 0.6 % there, and 6 % at a quarter, where the full model's own static path
+snapshots, too dear to compute in each run, would be needed to go further). f_2 is the internal force's symmetric quadratic
 part, f_2(a, b) = [f(a + b) + f(-a - b) - f(a - b) - f(b - a)] / 8 (exact for the total
 Lagrangian plies, whose force is a cubic polynomial in u).
 
@@ -38,6 +43,7 @@ import numpy as np
 from scipy.optimize import nnls
 
 RITZ = 4                   # leading Ritz vectors whose modal derivatives join the basis
+ROTATIONS = 8              # a plate's: the rotation fields of its first linear vectors join it on their own
 FIT_TOLERANCE = 1e-5       # the weights' fit: |G w - b| <= FIT_TOLERANCE |b| on the training states
 BATCH = 32                 # elements the greedy adds at a time
 AMPLITUDES = (0.25, 0.5)  # training tip deflections of each Ritz vector, in fin lengths ...
@@ -94,6 +100,26 @@ def modal_derivatives(force, solve, Phi: np.ndarray, scale: float) -> np.ndarray
     for i in range(P.shape[1]):
         for j in range(i, P.shape[1]):
             out.append(-solve(quadratic_force(force, P[:, i], P[:, j])) / scale ** 2)
+    return np.column_stack(out) if out else np.zeros((Phi.shape[0], 0))
+
+
+def cubic_derivatives(force, K, solve, Phi: np.ndarray, Theta: np.ndarray, scale: float) -> np.ndarray:
+    """The third-order static response of each column phi of Phi (scaled to 1 in its largest
+    entry, as `modal_derivatives` took them; Theta's diagonal pairs theta_ii its second order):
+    K u_3 = -(2 f_2(phi, theta_ii) + f_3(phi, phi, phi)), f_3(a, a, a) = (f(a) - f(-a)) / 2 - K a (the
+    odd part of the force past the linear one, taken at `scale`). A plate's director turns with
+    the third power of its slope where its bending is large (tan beta = -w'), which no linear
+    shape or modal derivative gives: without these the reduced plate locks in shear (at a tenth of
+    the length its tip was 13 % off the full plate's, though the basis held that tip to 4e-4)."""
+    P = Phi / np.abs(Phi).max(axis=0)
+    r = P.shape[1]
+    diag = [i * r - i * (i - 1) // 2 for i in range(r)]            # theta_ii's column among the pairs i <= j
+    out = []
+    for i in range(r):
+        a = P[:, i] * scale
+        f3 = 0.5 * (force(a) - force(-a)) - K @ a
+        t = Theta[:, diag[i]] * scale ** 2
+        out.append(-solve(2 * quadratic_force(force, a, t) + f3) / scale ** 3)
     return np.column_stack(out) if out else np.zeros((Phi.shape[0], 0))
 
 
@@ -180,7 +206,7 @@ def _element_values(u: np.ndarray, dofs: np.ndarray) -> np.ndarray:
 def build(large, V1: np.ndarray, K, M, solve, tip_rows: np.ndarray, length: float, ritz: int = RITZ,
           tol: float = FIT_TOLERANCE, status=None) -> tuple[ReducedNonlinear, dict]:
     """The nonlinear reduced model on the linear basis V1 (n, m1), K-orthonormal. large: the
-    model's large-deflection object (`force_free(x)` on the free dofs, `element_dofs` (ne, nd) in the
+    model's large-deflection object (`force_free(x)`, `tangent_free(x)` on the free dofs, `element_dofs` (ne, nd) in the
     free numbering, `kernel(elements)` -> on(ue, tangent)); K, M the linear stiffness and mass; solve:
     K^-1; tip_rows (2, n) the tip's displacement rows. Returns (the model, what it took)."""
     from . import reduced
@@ -191,10 +217,17 @@ def build(large, V1: np.ndarray, K, M, solve, tip_rows: np.ndarray, length: floa
     w2, Y = np.linalg.eigh(0.5 * (Mr + Mr.T))                   # K_r = I: the Ritz vectors of the largest M
     Phi = V1 @ Y[:, np.argsort(w2)[::-1][:min(ritz, m1)]]
     Theta = modal_derivatives(large.force_free, solve, Phi, 1e-2 * length)
+    Third = cubic_derivatives(large.force_free, K, solve, Phi, Theta, 1e-2 * length)
     cols, kcols = reduced.Columns(n), reduced.Columns(n)
     cols.add(V1)
     kcols.add(K @ V1)
-    T, _ = reduced.orthonormalise(Theta, cols, kcols, K)
+    extra = [Theta, Third]
+    rot = large.rotation_dofs
+    if rot.any():                          # the rotations of the leading linear shapes, on their own
+        B = V1[:, :ROTATIONS].copy()
+        B[~rot] = 0.0
+        extra.append(B)
+    T, _ = reduced.orthonormalise(np.hstack(extra), cols, kcols, K)
     V = np.hstack([V1, T])
     states = training_states(Phi, Theta, tip_rows, length, MIXTURES)
     G = element_projections(large, V, np.hstack([states, Phi / np.abs(Phi).max(axis=0) * 1e-3 * length]))
@@ -204,3 +237,31 @@ def build(large, V1: np.ndarray, K, M, solve, tip_rows: np.ndarray, length: floa
     rom = ReducedNonlinear(V, elements, weights, _element_rows(V, large.element_dofs[elements]), large.kernel, m1)
     return rom, {"linear": m1, "derivatives": T.shape[1], "sample": len(elements), "fit": err,
                  "elements": len(large.element_dofs)}
+
+
+def check(sys_, rom: ReducedNonlinear, q: np.ndarray, tip: tuple, status=None) -> dict:
+    """The reduced model's error against the full model's large deflection at the reduced state q
+    (the last cycle's largest bend of a swim): the full model under the smooth load g = K V f_r(q),
+    the one of the reduced basis's load space whose reduced equilibrium is q (V^T g = f_r(q), as
+    V^T K V = I), solved by Newton from V q (load steps if that fails); its tip against the
+    reduced one, relative to the reduced tip's size. (The swim's own loads cannot be used as they
+    stand: the lattice's are point forces at its corners, and the water's stiffness, which keeps
+    the fin where it is, is not in them: held fixed, their in-plane parts buckle the plate.)"""
+    from . import nonlinear as nl
+    from .fem import ordering
+
+    large, V = sys_.large(), rom.V
+    g = sys_.K @ (V @ rom.force(q))
+    x0 = V @ q
+    order = sys_.order("u")
+
+    def factor(x, lam):
+        return ordering.LU(large.tangent_free(x), order, scaled=True)
+
+    prob = nl.Problem(lambda x, lam: large.force_free(x) - lam * g, factor, lambda lam: lam * float(np.linalg.norm(g)))
+    x, its, ok = nl.newton(prob, x0, 1.0)
+    if not ok:
+        x = nl.load_steps(prob, np.zeros_like(x0), 4, status=status, lu=sys_.factor("K")).final
+    ix, iy = tip
+    err = float(np.hypot(x[ix] - x0[ix], x[iy] - x0[iy]) / max(np.hypot(x0[ix], x0[iy]), 1e-300))
+    return {"structure_error_estimate": err, "structure_check_tip": float(np.hypot(x0[ix], x0[iy]))}

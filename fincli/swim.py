@@ -210,7 +210,6 @@ class CurvedSheetFlow:
     fin's nonlinear reduced model (`flow.curved`, `hyperreduced`)."""
 
     series = SheetFlow.series
-    CHECKS = 4                     # states of the last cycle the reduced model's error is measured at
 
     def __init__(self, sys_: System, case, U: float, dt: float, motion: Motion, blocks: int, status=None):
         from . import hyperreduced
@@ -264,54 +263,111 @@ class CurvedSheetFlow:
         return bool(d.min() < 0.02 * self.c)
 
     def check(self, last: int) -> dict:
-        """The reduced model's error against the full model: at CHECKS of the last cycle's frames
-        (`last`: how many frames it has), the full plies' residual of the reduced state under the
-        same loads (inertia, frame, water), r = f_int(V q) + M V q'' + C V q' - f_frame - f_water, and
-        one Newton step of the full model's tangent there, du = K_t^-1 r: its tip against the
-        largest tip deflection of the cycle."""
-        from .fem import ordering
-        from .flow.curved import _quarter
-        from .flow.stream2d import bdf
+        """The reduced fin against the full plies at the last cycle's largest bend
+        (`hyperreduced.check`)."""
+        return _check_large(self, last)
 
-        sys_, st, s = self.sys_, self.structure, self.stream
-        frames = self.states[-last:]
-        tips = np.array([np.abs(st.tip @ f[1]).max() for f in frames])
-        peak = max(float(tips.max()), 1e-300)
-        pick = sorted(set(np.linspace(0, len(frames) - 1, self.CHECKS).round().astype(int)) | {int(np.argmax(tips))})
-        tl = sys_.large()
-        nn = len(sys_.u_nodes)
-        free = sys_.u_free
-        V = self.V
-        worst = 0.0
-        lu = None
+
+class DeformedLatticeFlow(LatticeFlow):
+    """The plate's stream under large deflection: the lattice on the deformed plate and the plate's
+    nonlinear reduced model (`flow.curved3d`, `hyperreduced`)."""
+
+    def __init__(self, sys_: System, case, U: float, dt: float, motion: Motion, blocks: int, status=None):
+        from . import hyperreduced
+        from .flow import stream3d
+        from .flow.curved3d import DeformedStream3D, large_structure3d
+        from .flow.lattice import Lattice
+
+        sw = case.swim
+        outline = np.asarray(case.fin.planform.outline, float)
+        self.sys_, self.case = sys_, case
+        self.c = case.fin.planform.length
+        span = float(np.ptp(outline[:, 1]))
+        nc = case.swim.panels or CHORD_PANELS
+        ns = 2 * int(math.ceil(nc * span / self.c))
+        self.lattice = Lattice.of(outline, nc, ns)
+        self.area = case.fin.planform.area
+        V1 = lattice_basis(sys_, self.lattice, blocks)
         ix, iy = sys_.tip_dofs()
-        Ux, Uy, _, _ = sys_.midline_rows(self.sheet.s_q)
-        d = self.case.dynamic
-        for k in sorted(pick, key=lambda i: -tips[i]):
-            t, q, qd, qd0, dp = frames[k]
-            qdd = (qd - qd0) / s.dt                  # (backward Euler: the check's, not the step's BDF2)
-            u = np.zeros(2 * nn)
-            u[free] = V @ q
-            c = s.pose.motion.load_coefficients(t)
-            _, _, _, thd = s.frame(t)
-            Vq = V @ q
-            frame = sys_.fs_basis.T @ c + c[2] * (sys_.M @ _quarter(Vq[:, None])[:, 0]) + c[3] * (sys_.M @ Vq) \
-                + 2 * thd * (sys_.M @ _quarter((V @ qd)[:, None])[:, 0])
-            P, tq, nq, Jq, Rq = s.geometry(q, "q")
-            f = dp * self.sheet.ds_q
-            water = Ux.T @ (f * nq[:, 0]) + Uy.T @ (f * nq[:, 1])
-            damping = (d.damping_mass * (sys_.M @ (V @ qd)) + d.damping_stiffness * (sys_.K @ (V @ qd))) \
-                if (d.damping_mass or d.damping_stiffness) else 0.0
-            r = tl.force(u.reshape(-1, 2))[free] + sys_.M @ (V @ qdd) + damping - frame - water
-            if lu is None:
-                lu = ordering.LU(tl.tangent(u.reshape(-1, 2))[1], sys_.order("u"))
-            du = lu.solve(-r)
-            worst = max(worst, float(np.hypot(du[ix], du[iy])) / peak)
-        return {"structure_error_estimate": worst, "structure_checks": len(pick)}
+        tip = np.zeros((2, sys_.n_u))
+        tip[0, ix] = tip[1, iy] = 1.0
+        self.rom, self.rom_info = hyperreduced.build(sys_.large(), V1, sys_.K, sys_.M, sys_.factor("K").solve, tip,
+                                                     self.c, status=status)
+        self.structure = large_structure3d(sys_, self.lattice, self.rom, case)
+        self.V = self.rom.V
+        x_r, y_p, _ = sys_.chord()
+        root = outline[np.abs(outline[:, 0]) < 1e-12, 1]
+        pivot = np.array([case.fin.pivot[0], case.fin.pivot[1], 0.5 * (root.min() + root.max())])
+        rows = int(math.ceil(sw.wake_length * self.c / (U * dt)))
+        self.stream = DeformedStream3D(self.structure, self.lattice, motion, pivot, np.array([x_r, y_p, 0.0]),
+                                       U, case.water_density, dt, sw.wake == "free", sw.leading_edge_suction, rows,
+                                       stream3d.MERGE_AFTER)
+        self.tip_xi = np.array([x_r + self.c, y_p])
+        self.describe = (f"lattice of {nc} x {ns} rings on the deformed plate, the wake kept for {sw.wake_length:g} "
+                         f"chords, large deflection ({self.rom_info['linear']} + {self.rom_info['derivatives']} "
+                         f"vectors, the force on {self.rom_info['sample']} elements)")
+        self.panels = nc * ns
+        mid = 0.5 * (root.min() + root.max())
+        self.line = np.column_stack([np.linspace(0.0, self.c, 33), np.full(33, mid)])
+        self.outline = np.vstack([outline, outline[:1]])
+        self.line_rows = np.stack([r @ self.V for r in sys_.surface_rows(self.line)])
+        self.outline_rows = np.stack([r @ self.V for r in sys_.surface_rows(np.clip(self.outline, None, None))])
+        self.states = []
+
+    def frame(self) -> dict:
+        """The plate's deformed mid-span line and outline, the wake's rings; the state kept."""
+        from .flow.lattice import corner_mean
+
+        s = self.stream
+        t = s.n * s.dt
+        q = s.q[-1]
+        self.states.append((t, q.copy(), s.qd[-1].copy(), s.qd[-2].copy() if len(s.qd) > 1 else s.qd[-1].copy(),
+                            s.forces))
+        line = s._world(s._fin(self.line) + (self.line_rows @ q).T, t)
+        outline = s._world(s._fin(self.outline) + (self.outline_rows @ q).T, t)
+        return {"time": t, "fin": line, "outline": outline, "wake": corner_mean(s.wake_pts).reshape(-1, 3),
+                "strength": s.wake_G.ravel()}
+
+    def through(self) -> bool:
+        return False
+
+    def check(self, last: int) -> dict:
+        """The reduced plate against the full one at the last cycle's largest bend
+        (`hyperreduced.check`)."""
+        return _check_large(self, last)
+
+
+def _check_large(flow, last: int) -> dict:
+    """The large-deflection flows' check of their reduced fin at the last cycle's largest tip."""
+    from . import hyperreduced
+
+    frames = flow.states[-last:]
+    st = flow.structure
+    q = max(frames, key=lambda f: float(np.abs(st.tip @ f[1]).max()))[1]
+    ix, iy = flow.sys_.tip_dofs()
+    return hyperreduced.check(flow.sys_, flow.rom, q, (ix, iy))
+
+
+def lattice_loads(sys_: System, lattice, Wc=None) -> np.ndarray:
+    """The Krylov basis's start for the lattice: the frame's loads and smooth pressure shapes over
+    the rings (Legendre products in x and z) on the plate's w rows at the centroids Wc."""
+    if Wc is None:
+        Wc = sys_.normal_rows(lattice.centroid.reshape(-1, 2))[0]
+    cen = lattice.centroid.reshape(-1, 2)
+    x = 2 * (cen[:, 0] - cen[:, 0].min()) / max(np.ptp(cen[:, 0]), 1e-12) - 1
+    z = 2 * (cen[:, 1] - cen[:, 1].min()) / max(np.ptp(cen[:, 1]), 1e-12) - 1
+    Px, Pz = np.polynomial.legendre.legvander(x, 3), np.polynomial.legendre.legvander(z, 3)
+    shapes = (Px[:, :, None] * Pz[:, None, :]).reshape(len(x), -1) * lattice.area.ravel()[:, None]
+    return np.hstack([sys_.fs_basis.T, Wc.T @ shapes])
+
+
+def lattice_basis(sys_: System, lattice, blocks: int) -> np.ndarray:
+    """The plate's Krylov basis for the lattice (`lattice_structure`'s)."""
+    return krylov_basis(sys_, lattice_loads(sys_, lattice), blocks)
 
 
 FLOWS = {"sheet": SheetFlow, "lattice": LatticeFlow}
-LARGE_FLOWS = {"sheet": CurvedSheetFlow}
+LARGE_FLOWS = {"sheet": CurvedSheetFlow, "lattice": DeformedLatticeFlow}
 DIVERGED = 1.0             # a run stops once the tip deflects by more than this many fin lengths
 CHORD_PANELS = 8           # the lattice's chordwise rings by default; spanwise twice as many per chord
 
@@ -338,12 +394,7 @@ def lattice_structure(sys_: System, lattice, blocks: int, case=None):
     Wk, Wxk, Wzk = sys_.normal_rows(lattice.collocation.reshape(-1, 2))
     Wc, Wxc, Wzc = sys_.normal_rows(lattice.centroid.reshape(-1, 2))
     Ws, _, _ = sys_.normal_rows(lattice.segment_points)
-    cen = lattice.centroid.reshape(-1, 2)
-    x = 2 * (cen[:, 0] - cen[:, 0].min()) / max(np.ptp(cen[:, 0]), 1e-12) - 1
-    z = 2 * (cen[:, 1] - cen[:, 1].min()) / max(np.ptp(cen[:, 1]), 1e-12) - 1
-    Px, Pz = np.polynomial.legendre.legvander(x, 3), np.polynomial.legendre.legvander(z, 3)
-    shapes = (Px[:, :, None] * Pz[:, None, :]).reshape(len(x), -1) * lattice.area.ravel()[:, None]
-    V, (M, C, K, F, tip) = _reduced(sys_, np.hstack([sys_.fs_basis.T, Wc.T @ shapes]), blocks, case)
+    V, (M, C, K, F, tip) = _reduced(sys_, lattice_loads(sys_, lattice, Wc), blocks, case)
     return Structure3D(M, C, K, F, Wk @ V, Wxk @ V, Wzk @ V, Wc @ V, Wxc @ V, Wzc @ V, Ws @ V, tip), V
 
 

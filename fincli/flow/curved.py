@@ -303,15 +303,17 @@ class CurvedStream:
         """The predictor's stretch taken out: the modal-derivative coordinates (the fin's
         shortening, quadratic in its bending) solved for the internal force alone at the predicted
         bending (RELAX Newton iterations on that block), so that Newton's iterations of the step
-        start on the inextensible manifold and not on the membrane forces of a linear guess."""
+        start on the inextensible manifold and not on the membrane forces of a linear guess (the
+        block's tangent at the predictor, a chord iteration)."""
         rom = self.structure.rom
         k = rom.linear
         if rom.size == k:
             return q
         q = q.copy()
+        Kt = rom.tangent(q)[1][k:, k:]                      # one tangent, its iterations on the force alone
         for _ in range(RELAX):
-            f, Kt = rom.tangent(q)
-            dq = np.linalg.solve(Kt[k:, k:], -f[k:] + (Kt[k:, :k] @ np.zeros(k)))
+            f = rom.force(q)
+            dq = np.linalg.solve(Kt, -f[k:])
             q[k:] += dq
             if np.linalg.norm(dq) <= 1e-3 * (np.linalg.norm(q[k:]) + 1e-300):
                 break

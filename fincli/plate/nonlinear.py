@@ -94,6 +94,11 @@ class LargePlate:
     # -- on the free dofs, element by element (the reduced model's, `hyperreduced`)
 
     @property
+    def rotation_dofs(self) -> np.ndarray:
+        """The free dofs that are the director's rotations beta_x, beta_z."""
+        return np.isin(self.free % DOF, (3, 4))
+
+    @property
     def element_dofs(self) -> np.ndarray:
         m = asm.reduced_numbering(DOF * self.n_nodes, self.free)
         return m[(DOF * self.quads[:, :, None] + np.arange(DOF)).reshape(len(self.quads), 4 * DOF)]
@@ -111,6 +116,11 @@ class LargePlate:
         u = np.zeros(DOF * self.n_nodes)
         u[self.free] = x
         return self.force(u)[self.free]
+
+    def tangent_free(self, x: np.ndarray) -> sp.csr_matrix:
+        u = np.zeros(DOF * self.n_nodes)
+        u[self.free] = x
+        return self.tangent(u)[1][self.free][:, self.free].tocsr()
 
 
 def director(b: np.ndarray) -> np.ndarray:
@@ -173,6 +183,7 @@ def _kernel(ue, X, C, what):
     xin = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
     tying = np.array([[0.0, 1.0], [0.0, -1.0], [-1.0, 0.0], [1.0, 0.0]])
     d = np.zeros((4, 3))
+    dmy = np.zeros(4)
     dd = np.zeros((4, 3, 2))
     d2 = np.zeros((4, 3, 2, 2))
     g = np.zeros((8, 20))
@@ -198,6 +209,8 @@ def _kernel(ue, X, C, what):
             wt[t] = 0.0
         for i in range(4):
             _dir(ue[el_, 5 * i + 3], ue[el_, 5 * i + 4], d[i], dd[i], d2[i])
+            r = np.sqrt(ue[el_, 5 * i + 3] ** 2 + ue[el_, 5 * i + 4] ** 2)
+            dmy[i] = -2.0 * np.sin(0.5 * r) ** 2             # d_y - 1, without the cancellation
         # tying points
         for t in range(4):
             r = 0 if t < 2 else 1
@@ -208,13 +221,15 @@ def _kernel(ue, X, C, what):
                 Xr2 += dNt[t, i] * X[el_, i, 1]
             xr = np.array([Xr0, 0.0, Xr2])
             dv = np.zeros(3)
+            dvm = 0.0                            # sum N_t (d_y - 1)
             for i in range(4):
                 for c in range(3):
                     xr[c] += dNt[t, i] * ue[el_, 5 * i + _UC[c]]
                     dv[c] += Nt[t, i] * d[i, c]
+                dvm += Nt[t, i] * dmy[i]
             xr_t[t] = xr
             dt_t[t] = dv
-            et[t] = xr[0] * dv[0] + xr[1] * dv[1] + xr[2] * dv[2]      # reference X,r . e_y = 0
+            et[t] = xr[0] * dv[0] + xr[1] * (1.0 + dvm) + xr[2] * dv[2]    # reference X,r . e_y = 0
             for k in range(20):
                 gt[t, k] = 0.0
             for i in range(4):
@@ -249,19 +264,22 @@ def _kernel(ue, X, C, what):
                 dNx[i] = i00 * dxi[i] + i01 * deta[i]
                 dNz[i] = i10 * dxi[i] + i11 * deta[i]
             w = abs(det)                         # the 2 x 2 rule's weights are 1
-            xx = np.array([1.0, 0.0, 0.0])
-            xz = np.array([0.0, 0.0, 1.0])
+            ux = np.zeros(3)                     # du/dx, du/dz: the strains from them, not from |x,x|^2 - 1,
+            uz = np.zeros(3)                     # whose cancellation leaves A times 1e-16 against the bending
             ddx = np.zeros(3)
             ddz = np.zeros(3)
             for i in range(4):
                 for c in range(3):
-                    xx[c] += dNx[i] * ue[el_, 5 * i + _UC[c]]
-                    xz[c] += dNz[i] * ue[el_, 5 * i + _UC[c]]
-                    ddx[c] += dNx[i] * d[i, c]
-                    ddz[c] += dNz[i] * d[i, c]
-            e[0] = 0.5 * (_dot(xx, xx) - 1.0)
-            e[1] = 0.5 * (_dot(xz, xz) - 1.0)
-            e[2] = _dot(xx, xz)
+                    ux[c] += dNx[i] * ue[el_, 5 * i + _UC[c]]
+                    uz[c] += dNz[i] * ue[el_, 5 * i + _UC[c]]
+                    dm = dmy[i] if c == 1 else d[i, c]      # d - e_y: the same gradient, no cancellation
+                    ddx[c] += dNx[i] * dm
+                    ddz[c] += dNz[i] * dm
+            xx = np.array([1.0 + ux[0], ux[1], ux[2]])
+            xz = np.array([uz[0], uz[1], 1.0 + uz[2]])
+            e[0] = ux[0] + 0.5 * _dot(ux, ux)
+            e[1] = uz[2] + 0.5 * _dot(uz, uz)
+            e[2] = ux[2] + uz[0] + _dot(ux, uz)
             e[3] = _dot(xx, ddx)
             e[4] = _dot(xz, ddz)
             e[5] = _dot(xx, ddz) + _dot(xz, ddx)

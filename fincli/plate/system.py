@@ -130,6 +130,43 @@ class PlateSystem(model.System):
         make = lambda v: sp.csr_matrix((v.ravel()[keep], (rows[keep], cols[keep])), shape=shape)  # noqa: E731
         return make(N), make(grad[..., 0]), make(grad[..., 1])
 
+    def surface_rows(self, xz: np.ndarray) -> tuple:
+        """Rows (n, n_u) of the mid-plane's u_x, u_y = w and u_z at planform points xz (n, 2): the
+        quads' bilinear functions there (the deformed plate of a large deflection)."""
+        quad, N, _ = el.shape_at(self.mesh, np.asarray(xz, float))
+        nodes = self.mesh.quads[quad]
+        rows = np.repeat(np.arange(len(xz)), 4)
+        u_map = asm.reduced_numbering(DOF * len(self.mesh.points), self.u_free)
+        out = []
+        for comp in (UX, W, UZ):
+            cols = u_map[DOF * nodes.ravel() + comp]
+            keep = cols >= 0
+            out.append(sp.csr_matrix((N.ravel()[keep], (rows[keep], cols[keep])), shape=(len(xz), self.n_u)))
+        return tuple(out)
+
+    def frame_masses(self) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+        """(M_xy, M_J) on the free dofs: the mass of the particles' motion in the x-y plane (where
+        the frame turns), u_p = (u_x + y beta_x, w), and its quarter turn, v . J u_p with J (a, b) =
+        (b, -a): the frame's fields at the deformed particles (`flow.curved3d`)."""
+        X = self.mesh.points[self.mesh.quads]
+        Me = el.mass(X, _laminate_fields(self.laminates, self.mesh)["inertia"])
+        pat = self.patterns["fin"]
+        inplane = (UX, W, BX)
+
+        def Mxy(c, d):
+            return Me[:, c::DOF, d::DOF] if (c in inplane and d in inplane) else np.zeros_like(Me[:, 0::DOF, 0::DOF])
+
+        def MJ(c, d):
+            z = np.zeros_like(Me[:, 0::DOF, 0::DOF])
+            if d == W and c in (UX, BX):          # v_x u_y: I0 (u_x row), I1 (beta_x row)
+                return Me[:, c::DOF, UX::DOF]
+            if c == W and d in (UX, BX):          # -v_y u_x
+                return -Me[:, UX::DOF, d::DOF]
+            return z
+
+        free = self.u_free
+        return (pat.vector(Mxy, DOF)[free][:, free].tocsr(), pat.vector(MJ, DOF)[free][:, free].tocsr())
+
     def mode_fields(self, u: np.ndarray) -> dict:
         return {"rotation": (self.expand_rotation(u), "rad", "plate rotations (about x, about z) of the mode shapes")}
 

@@ -72,6 +72,11 @@ class TotalLagrangian:
     # -- on the free dofs, element by element (the reduced model's, `hyperreduced`)
 
     @property
+    def rotation_dofs(self) -> np.ndarray:
+        """The free dofs that are rotations: none (the plies' nodes move, they do not turn)."""
+        return np.zeros(len(self.free), bool)
+
+    @property
     def element_dofs(self) -> np.ndarray:
         """(ne, 12): each element's dofs (node-major, 2 i + c) in the free numbering, -1 if supported."""
         m = asm.reduced_numbering(2 * self.n_nodes, self.free)
@@ -93,6 +98,12 @@ class TotalLagrangian:
         u = np.zeros(2 * self.n_nodes)
         u[self.free] = x
         return self.force(u.reshape(-1, 2))[self.free]
+
+    def tangent_free(self, x: np.ndarray) -> sp.csr_matrix:
+        """K_t on the free dofs at the free displacement x."""
+        u = np.zeros(2 * self.n_nodes)
+        u[self.free] = x
+        return self.tangent(u.reshape(-1, 2))[1]
 
     def energy(self, u: np.ndarray) -> float:
         """The strain energy int S : E / 2 [J per metre of span]."""
