@@ -236,6 +236,14 @@ def mass_solve(sys_: System, name: str, b: np.ndarray) -> np.ndarray:
     return x
 
 
+def cycle_window(time_: np.ndarray, c: int, period: float) -> np.ndarray:
+    """The samples of cycle c (from 0): t in [c T, (c + 1) T), each sample in one cycle only (the
+    sample on a boundary opens the next one; closed at both ends, it once counted in both, and two
+    cycles printed the same peak)."""
+    eps = 1e-9 * period
+    return (time_ >= c * period - eps) & (time_ < (c + 1) * period - eps)
+
+
 def cycle_summary(time_: np.ndarray, series: dict, frequency: float) -> dict:
     """Per complete cycle of the motion: mean, peak (largest magnitude) and RMS of each series."""
     out = {}
@@ -250,7 +258,7 @@ def cycle_summary(time_: np.ndarray, series: dict, frequency: float) -> dict:
     for name, y in series.items():
         mean, peak, rms = [], [], []
         for c in range(n_cycles):
-            sel = (time_ >= c * period - 1e-12) & (time_ <= (c + 1) * period + 1e-12)
+            sel = cycle_window(time_, c, period)
             yy = y[sel]
             mean.append(yy.mean())
             peak.append(yy[np.argmax(np.abs(yy))])

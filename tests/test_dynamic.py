@@ -147,6 +147,13 @@ def test_cycle_summary():
     t = np.arange(445) * 0.01
     assert dyn.cycle_summary(t, {"y": np.sin(2 * np.pi * 0.225 * t)}, 0.225)["cycles"] == 1
     assert dyn.cycle_summary(t[:440], {"y": t[:440]}, 0.225)["cycles"] == 0
+    # A sample on a cycle boundary opens the next cycle only: a spike there is one cycle's peak.
+    t = np.linspace(0, 2, 201)
+    y = np.where(np.isclose(t, 1.0), 5.0, 0.0)
+    s = dyn.cycle_summary(t, {"y": y}, 1.0)
+    assert list(s["y_peak"]) == [0.0, 5.0]
+    s = dyn.cycle_summary(t, {"y": 1.0 + np.sin(2 * np.pi * t)}, 1.0)
+    np.testing.assert_allclose(s["y_mean"], 1.0, atol=1e-12)          # a whole number of samples a cycle
 
 
 def test_rayleigh_damping_decays_a_mode_at_the_rayleigh_ratio(beam):

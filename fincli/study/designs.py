@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..dynamic import cycle_window
+
 # name -> (units, analysis that gives it, description)
 METRICS = {
     "f1_vacuum": ("Hz", "modal", "first natural frequency in vacuum"),
@@ -107,7 +109,7 @@ def metrics_of(result_path, case) -> dict:
             freq = case.dynamic.kinematics.frequency
             n = int(g.attrs.get("cycles", 0))
             if n and freq > 0:
-                sel = (t >= (n - 1) / freq - 1e-12) & (t <= n / freq + 1e-12)
+                sel = cycle_window(t, n - 1, 1.0 / freq)
                 out["window"] = "last cycle"
             else:
                 sel = np.ones(len(t), bool)
