@@ -25,10 +25,11 @@ test: $(STAMP)
 	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist load --durations=15
 
 ## The seed study: every case's modal and dynamic analysis in the pool and its swim in a
-## stream, the swim studies of one layup of each family over the kick frequency, then the report.
+## stream (with the linear structure and with large deflection), the swim studies of one layup of
+## each family over the kick frequency, then the report.
 study: report/README.md
 
-results: $(CASES:%=results/%.h5)
+results: $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5)
 
 SWIM_STUDIES := studies/A-5L-swim studies/B-5L-swim
 
@@ -38,12 +39,16 @@ results/%.h5: configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
 	$(BIN)/fin dynamic $< -o $@
 	$(BIN)/fin swim $< -o $@
 
+# The swim with large displacements and rotations (fin.deflection: large), beside the linear one.
+results/large/%.h5: configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
+	$(BIN)/fin swim $< --deflection large -o $@
+
 studies/%-swim/designs.csv: configs/studies/%-swim.yaml configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
 	rm -rf studies/$*-swim
 	$(BIN)/fin sweep $< -o studies/$*-swim
 
-report/README.md: $(CASES:%=results/%.h5) $(SWIM_STUDIES:%=%/designs.csv) | $(STAMP)
-	$(BIN)/fin report $(CASES:%=results/%.h5) $(SWIM_STUDIES) -o report
+report/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(SWIM_STUDIES:%=%/designs.csv) | $(STAMP)
+	$(BIN)/fin report $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(SWIM_STUDIES) -o report
 
 ## The seed layups in 3D (configs/3d): wet modes, 10 s dynamics and the swim, the efficiency map
 ## of A-4L over speed and kick frequency, then a report beside the 2D ones.
@@ -57,12 +62,15 @@ results/3d/%-3d.h5: configs/3d/%.yaml configs/3d/base.yaml $(SRC3D) | $(STAMP)
 	$(BIN)/fin dynamic $< -o $@
 	$(BIN)/fin swim $< -o $@
 
+results/3d/large/%-3d.h5: configs/3d/%.yaml configs/3d/base.yaml $(SRC3D) | $(STAMP)
+	$(BIN)/fin swim $< --deflection large -o $@
+
 $(MAP3D)/designs.csv: configs/studies/A-4L-3d-swim-map.yaml configs/3d/A-4L.yaml configs/3d/base.yaml $(SRC3D) | $(STAMP)
 	rm -rf $(MAP3D)
 	$(BIN)/fin sweep $< -o $(MAP3D)
 
-report-3d/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) $(SWIM_STUDIES:%=%/designs.csv) $(MAP3D)/designs.csv | $(STAMP)
-	$(BIN)/fin report $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) $(SWIM_STUDIES) $(MAP3D) -o report-3d
+report-3d/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) $(CASES:%=results/3d/large/%-3d.h5) $(SWIM_STUDIES:%=%/designs.csv) $(MAP3D)/designs.csv | $(STAMP)
+	$(BIN)/fin report $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) $(CASES:%=results/3d/large/%-3d.h5) $(SWIM_STUDIES) $(MAP3D) -o report-3d
 
 ## Phase timings of the solvers, the reduced dynamic solver against the full one, a fit, a sweep, the 3D plate and pool, the swim.
 bench: $(STAMP)
@@ -74,6 +82,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/pool3d.py
 	$(BIN)/python bench/swim.py
 	$(BIN)/python bench/swim3d.py
+	$(BIN)/python bench/large.py
 
 clean:
 	rm -rf results report report-3d studies meshes/*.msh meshes/*.key meshes/*.npz

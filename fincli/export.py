@@ -38,6 +38,8 @@ def export(result: str | Path, out_dir: str | Path) -> list[Path]:
     import meshio
 
     out = Path(out_dir)
+    with open_result(result):                     # a result that cannot be read makes no folder
+        pass
     files.check_writable(out, directory=True)
     written = []
     with open_result(result) as f:

@@ -96,6 +96,8 @@ def check_writable(path: str | Path, directory: bool = False) -> None:
     """Raise a `WriteError` now if the file `path` (or, with `directory`, files in the folder
     `path`) cannot be written: its folder cannot be made, or a file cannot be created in it."""
     path = Path(path)
+    if not directory and path.is_dir():
+        raise WriteError(f"{path}: is a folder; give the result a file name (such as {path / 'result.h5'})")
     folder = path if directory else path.parent
     probe = temp_path(folder / ".fincli-write-check")
     try:

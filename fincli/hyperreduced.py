@@ -15,7 +15,7 @@ the full model from 10 to 36 % of the length. A plate's director turns with the 
 slopes too (tan beta = -w'): for it the third-order static responses of the Ritz vectors
 (`cubic_derivatives`) and the rotation fields of its first linear shapes on their own join the
 basis (without them the reduced plate locked in shear: 13 % off the full plate at a tenth of
-its length; with them 0.6 % there, and 6 % at a quarter, where the full model's own static path
+its length; with them 0.6 % there, and 7 % at a quarter, where the full model's own static path
 snapshots, too dear to compute in each run, would be needed to go further). f_2 is the internal force's symmetric quadratic
 part, f_2(a, b) = [f(a + b) + f(-a - b) - f(a - b) - f(b - a)] / 8 (exact for the total
 Lagrangian plies, whose force is a cubic polynomial in u).
@@ -78,6 +78,24 @@ class ReducedNonlinear:
         """f_r(q) (m,)."""
         fe, _ = self._on(self.Ve @ q, False)
         return self._wV.T @ fe.ravel()
+
+    def relax(self, q: np.ndarray, iterations: int = 3) -> np.ndarray:
+        """q with its modal-derivative coordinates (the fin's shortening, quadratic in its bending)
+        solved for the internal force alone at q's linear ones: `iterations` chord iterations on
+        that block, its tangent at q. A time step's predictor, extrapolated, carries the membrane
+        forces of a stretch the fin does not make; relaxed, Newton's iterations of the step start on
+        the inextensible manifold."""
+        k = self.linear
+        if self.size == k:
+            return q
+        q = q.copy()
+        Kt = self.tangent(q)[1][k:, k:]
+        for _ in range(iterations):
+            dq = np.linalg.solve(Kt, -self.force(q)[k:])
+            q[k:] += dq
+            if np.linalg.norm(dq) <= 1e-3 * (np.linalg.norm(q[k:]) + 1e-300):
+                break
+        return q
 
     def tangent(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(f_r(q), df_r/dq (m, m))."""

@@ -467,9 +467,10 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
     the Swimming section); returns the README path."""
     out = Path(out_dir)
     studies = [Path(p) for p in paths if is_study(Path(p))]
-    cases = [ResultCase(p) for p in paths if not is_study(Path(p))]
-    if not cases:
+    every = [ResultCase(p) for p in paths if not is_study(Path(p))]
+    if not every:
         raise ResultError("no result files given")
+    cases = [c for c in every if c.modal or c.dynamic or _deflection(c) == "small"] or every   # large swims aside
     files.check_writable(out, directory=True)
     paper = paper_tables()
     lines = ["# fincli seed study: our numbers beside the paper's", "",
@@ -532,7 +533,7 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
                   "its range; look for a wet frequency near the kinematic frequency or its double (the "
                   "centrifugal term theta'^2 oscillates at twice the kinematic frequency).", ""]
         lines += summary_table(cases) + [""]
-    lines += swimming_section(cases, studies, out)
+    lines += swimming_section(cases + [c for c in every if c not in cases], studies, out)
     readme = out / "README.md"
     files.write_bytes(readme, "\n".join(lines).encode())
     return readme
@@ -791,11 +792,91 @@ def _side_by_side(flat: list[ResultCase], plate: list[ResultCase]) -> list[str]:
     return lines + [""]
 
 
+def _deflection(c: ResultCase) -> str:
+    return str(c.swim["attrs"].get("deflection", "small")) if c.swim is not None else "small"
+
+
+def _ranks(group: list[ResultCase]) -> dict:
+    """name -> rank by efficiency (1 the best; NaN last)."""
+    return {c.name: i + 1 for i, c in enumerate(sorted(group, key=lambda c: _rank_key(c.swim["attrs"]["efficiency"])))}
+
+
+def _moved(a: float, b: float) -> str:
+    return f"{100 * (b / a - 1):+.1f} %" if np.isfinite(a) and np.isfinite(b) and a else "-"
+
+
+def small_and_large(small: list[ResultCase], large: list[ResultCase], out: Path) -> list[str]:
+    """The layups swum with the linear structure and with large deflection, side by side: the
+    efficiency, net thrust, power, tip deflection and rank of each, how far each moved; one
+    layup's shapes over the last cycle, the two beside each other."""
+    pairs = [(c, d) for c in small for d in large if c.name == d.name and c.model == d.model]
+    if not pairs:
+        return []
+    F, P = pairs[0][0].swim["units"]["thrust"], pairs[0][0].swim["units"]["power"]
+    rs, rl = _ranks([c for c, _ in pairs]), _ranks([d for _, d in pairs])
+    lines = [f"The same swims with the linear structure (`small`) and with large displacements and rotations "
+             f"(`large`: the plies' total Lagrangian or the plate's exact director, the sheet or lattice on the "
+             f"deformed fin; docs/large-deflection.md). Ranked by the large ones' efficiency.", "",
+             f"| layup | efficiency small | large | moved | net thrust small [{F}] | large | moved | power small "
+             f"[{P}] | large | moved | tip small [mm] | large [mm] | rank small | rank large | large's check |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for c, d in sorted(pairs, key=lambda p: rl[p[1].name]):
+        a, b = c.swim["attrs"], d.swim["attrs"]
+        lines.append(f"| {c.name} | {a['efficiency']:.3f} | {b['efficiency']:.3f} | {_moved(a['efficiency'], b['efficiency'])} "
+                     f"| {a['net_thrust']:.3g} | {b['net_thrust']:.3g} | {_moved(a['net_thrust'], b['net_thrust'])} | "
+                     f"{a['mean_power']:.3g} | {b['mean_power']:.3g} | {_moved(a['mean_power'], b['mean_power'])} | "
+                     f"{1e3 * a['tip_peak']:.0f} | {1e3 * b['tip_peak']:.0f} | {rs[c.name]} | {rl[d.name]} | "
+                     f"{100 * b.get('structure_error_estimate', np.nan):.2g} % |")
+    lines += ["", "large's check: the reduced fin's tip against the full model's under the same loads at the last "
+              "cycle's largest bend.", ""]
+    c, d = max(pairs, key=lambda p: p[1].swim["attrs"]["tip_peak"])
+    lines += [f"The shapes of {c.name}, the layup that bends most, over its last cycle:", "",
+              f"![{c.name} small and large]({figure_shapes(c, d, out)})", ""]
+    return lines
+
+
+def figure_shapes(small: ResultCase, large: ResultCase, out: Path) -> str:
+    """The fin's mid-line at the frames of the last cycle, seen in the ankle's frame (the heave
+    and the pitch taken out): small beside large."""
+    plt = _mpl()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True, sharey=True)
+    for ax, c, title in ((axes[0], small, "small"), (axes[1], large, "large")):
+        fr = swim_frames(c.path)
+        with open_result(c.path) as f:
+            t_all, pitch, heave = (f[f"swim/{k}"][()] for k in ("time", "pitch", "heave"))
+            cfg = yaml.safe_load(f["config"][()].decode())
+        pivot = np.asarray(_pivot(cfg), float)
+        for i, t in enumerate(fr["time"]):
+            j = int(np.argmin(np.abs(t_all - t)))
+            th, h = pitch[j], heave[j]
+            P = fr["fin"][i][:, :2] - np.array([pivot[0], pivot[1] + h])
+            R = np.array([[np.cos(th), np.sin(th)], [-np.sin(th), np.cos(th)]])     # back to the fin frame
+            Q = P @ R.T
+            ax.plot(Q[:, 0], Q[:, 1], color=plt.cm.viridis(i / len(fr["time"])), lw=1.2)
+        ax.set_aspect("equal")
+        ax.set_title(f"{c.name}, {title} deflection: tip peak {1e3 * c.swim['attrs']['tip_peak']:.0f} mm", fontsize=9)
+        ax.set_xlabel("along the fin [m] (from the ankle)")
+    axes[0].set_ylabel("across it [m]")
+    name = f"shapes_{small.name}.png"
+    _save(fig, out / name)
+    return name
+
+
+def _pivot(cfg: dict) -> tuple:
+    """The ankle in the fin frame of a resolved config (its `fin.pivot`, or the root's middle)."""
+    from .config import build_case
+
+    case = build_case(cfg, "<report>", default_name=str(cfg.get("name", "case")))
+    return case.fin.pivot
+
+
 def swimming_section(cases: list[ResultCase], studies: list[Path], out: Path) -> list[str]:
     """The layups ranked by efficiency and by net thrust (the strips and the plates apart, then
     side by side), the wakes, one cycle animated, C_T and efficiency against St from the swim
-    studies of one key and the efficiency maps of those over speed and kick frequency."""
-    sw = [c for c in cases if c.swim is not None]
+    studies of one key and the efficiency maps of those over speed and kick frequency; with
+    large-deflection swims beside the linear ones, the two side by side."""
+    large = [c for c in cases if c.swim is not None and _deflection(c) == "large"]
+    sw = [c for c in cases if c.swim is not None and _deflection(c) == "small"] or large
     curves = [cv for cv in (study_swim_curves(p) for p in studies) if cv]
     maps = [mp for mp in (study_swim_map(p) for p in studies) if mp]
     if not sw and not curves and not maps:
@@ -817,6 +898,11 @@ def swimming_section(cases: list[ResultCase], studies: list[Path], out: Path) ->
                 lines += [f"### {title}", ""] + _swim_ranking(group, out)
         if flat and plate:
             lines += ["### 2D and 3D", ""] + _side_by_side(flat, plate)
+        for title, model in (("Small and large deflection: the 2D strip", "2d"), ("Small and large deflection: the 3D plate", "3d")):
+            part = small_and_large([c for c in sw if c.model == model and c not in large],
+                                   [c for c in large if c.model == model], out)
+            if part:
+                lines += [f"### {title}", ""] + part
     if curves:
         lines += ["C_T and efficiency against the Strouhal number over a sweep of kick frequencies (the swim studies "
                   + ", ".join(f"`{cv['name']}`" for cv in curves) + "):", "",

@@ -84,7 +84,7 @@ def _slope(Qf, J: np.ndarray, rows: np.ndarray, q: np.ndarray, which: str):
     return np.einsum("kc,kc->k", Qf, da)[:, None] * rows[2] + np.einsum("kc,kc->k", Qf, db)[:, None] * rows[3]
 
 
-def _extrapolate(hist: list, last: np.ndarray) -> np.ndarray:
+def extrapolate(hist: list, last: np.ndarray) -> np.ndarray:
     """The predictor: the quadratic through the last three values (3 x_n - 3 x_n-1 + x_n-2), the
     line through two, the last value."""
     if len(hist) >= 3:
@@ -232,7 +232,7 @@ class CurvedStream:
         sh = self.sheet
         t = (self.n + 1) * self.dt
         O, R, _, thd = self.frame(t)
-        q, a = _extrapolate(self.q_hist, self.q[-1]), _extrapolate(self.a_hist, self.a)
+        q, a = extrapolate(self.q_hist, self.q[-1]), extrapolate(self.a_hist, self.a)
         g_new = -(sh.circulation_row @ a) - self.wake.total
         Pm, _, nm, Jm, _ = self.geometry(q, "m")
         Pq, tq, _, _, _ = self.geometry(q, "q")
@@ -299,32 +299,12 @@ class CurvedStream:
         A[-1, -1] = 1.0
         return res, A, dp
 
-    def _relax(self, q: np.ndarray) -> np.ndarray:
-        """The predictor's stretch taken out: the modal-derivative coordinates (the fin's
-        shortening, quadratic in its bending) solved for the internal force alone at the predicted
-        bending (RELAX Newton iterations on that block), so that Newton's iterations of the step
-        start on the inextensible manifold and not on the membrane forces of a linear guess (the
-        block's tangent at the predictor, a chord iteration)."""
-        rom = self.structure.rom
-        k = rom.linear
-        if rom.size == k:
-            return q
-        q = q.copy()
-        Kt = rom.tangent(q)[1][k:, k:]                      # one tangent, its iterations on the force alone
-        for _ in range(RELAX):
-            f = rom.force(q)
-            dq = np.linalg.solve(Kt, -f[k:])
-            q[k:] += dq
-            if np.linalg.norm(dq) <= 1e-3 * (np.linalg.norm(q[k:]) + 1e-300):
-                break
-        return q
-
     def step(self) -> dict:
         st, sh = self.structure, self.sheet
         self.wake.move(self._free_velocity if self.free_wake else None, self.U, self.dt)
         ctx, x = self._begin()
         m, K = st.size, sh.n_terms
-        x[:m] = self._relax(x[:m])
+        x[:m] = st.rom.relax(x[:m], RELAX)
         res, A, dp = self._residual(x, ctx)
         for it in range(1, MAX_ITERATIONS + 1):
             dx = np.linalg.solve(A, -res)

@@ -34,8 +34,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import lattice as lat
+from .curved import extrapolate
 from .stream2d import bdf
-from .stream3d import Stream3D, _rot
+from .stream3d import Stream3D
 
 TOLERANCE = 1e-6
 MAX_ITERATIONS = 30
@@ -116,9 +117,9 @@ class DeformedStream3D(Stream3D):
         stretch's pull) and the wake's velocity there; the predictor (and the stretch relaxed)."""
         t = (self.n + 1) * self.dt
         O, R, _, thd = self.frame(t)
-        q = _extrapolate(self.q_hist, self.q[-1])
-        q = self._relax(q)
-        G = _extrapolate(self.G_hist, self.G[-1])
+        q = extrapolate(self.q_hist, self.q[-1])
+        q = self.structure.rom.relax(q)
+        G = extrapolate(self.G_hist, self.G[-1])
         corners = self.points(q, "corners")
         Pk, Ps = self.points(q, "colloc"), self.points(q, "seg")
         n, _, _, _ = self.normals(corners)
@@ -143,22 +144,6 @@ class DeformedStream3D(Stream3D):
                "u_new_k": u_new[:nk], "u_new_s": u_new[nk:], "vw_k": vw[:nk], "vw_s": vw[nk:],
                "v_prev_s": np.einsum("pjk,j->pk", u_new[nk:], self.G[-1][self.te]), "te_now": te_now}
         return ctx, np.concatenate([q, G])
-
-    def _relax(self, q: np.ndarray) -> np.ndarray:
-        """The predictor's stretch taken out (as `curved.CurvedStream._relax`)."""
-        rom = self.structure.rom
-        k = rom.linear
-        if rom.size == k:
-            return q
-        q = q.copy()
-        Kt = rom.tangent(q)[1][k:, k:]                      # one tangent, its iterations on the force alone
-        for _ in range(3):
-            f = rom.force(q)
-            dq = np.linalg.solve(Kt, -f[k:])
-            q[k:] += dq
-            if np.linalg.norm(dq) <= 1e-3 * (np.linalg.norm(q[k:]) + 1e-300):
-                break
-        return q
 
     def _residual(self, x: np.ndarray, ctx: dict, jacobian: bool = True):
         st, L, rho = self.structure, self.lattice, self.rho
@@ -305,14 +290,6 @@ def _convect_free(self) -> None:
 
 
 DeformedStream3D._convect_free = _convect_free
-
-
-def _extrapolate(hist: list, last: np.ndarray) -> np.ndarray:
-    if len(hist) >= 3:
-        return 3 * hist[-1] - 3 * hist[-2] + hist[-3]
-    if len(hist) == 2:
-        return 2 * hist[-1] - hist[-2]
-    return last.copy()
 
 
 class LargeStructure3D:

@@ -182,7 +182,9 @@ def _optimize(study: Study, out: Path, eng, keep: bool, resume: bool, progress, 
     def constraints(trial):
         return trial.user_attrs.get("constraints", [1.0] * len(opt.constraints))
 
-    cf = constraints if opt.constraints else None
+    # optuna 5 reads a trial's constraints from Trial.set_constraint and deprecates constraints_func
+    modern = int(optuna.__version__.split(".")[0]) >= 5
+    cf = constraints if (opt.constraints and not modern) else None
     sampler = (optuna.samplers.NSGAIISampler(seed=opt.seed, constraints_func=cf) if opt.sampler == "nsga2"
                else optuna.samplers.TPESampler(seed=opt.seed, constraints_func=cf))
     storage = f"sqlite:///{(out / 'optuna.db').resolve()}"
@@ -234,7 +236,10 @@ def _optimize(study: Study, out: Path, eng, keep: bool, resume: bool, progress, 
             objs = [row.get(m, math.nan) for m in opt.objectives]
             if row["status"] == "ok" and all(math.isfinite(float(v)) for v in objs):
                 env = ds.constraint_env(row, case)
-                trial.set_user_attr("constraints", [c.value(env) for c in opt.constraints])
+                values = [c.value(env) for c in opt.constraints]
+                trial.set_user_attr("constraints", values)
+                if modern and values:
+                    trial.set_constraint(values)
                 st.tell(trial, [float(v) for v in objs])
             else:
                 st.tell(trial, state=optuna.trial.TrialState.FAIL)
