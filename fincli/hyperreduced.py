@@ -44,10 +44,11 @@ from scipy.optimize import nnls
 
 RITZ = 4                   # leading Ritz vectors whose modal derivatives join the basis
 ROTATIONS = 8              # a plate's: the rotation fields of its first linear vectors join it on their own
+CHECK_ITERATIONS = 30      # the check's iterations on the full model's tangent at the reduced state
 FIT_TOLERANCE = 1e-5       # the weights' fit: |G w - b| <= FIT_TOLERANCE |b| on the training states
 BATCH = 32                 # elements the greedy adds at a time
 AMPLITUDES = (0.25, 0.5)  # training tip deflections of each Ritz vector, in fin lengths ...
-MIXTURES = 6               # ... and random mixtures of them
+MIXTURES = 3               # ... and random mixtures of them
 
 
 @dataclass
@@ -181,7 +182,7 @@ def fit_weights(G: np.ndarray, tol: float = FIT_TOLERANCE, batch: int = BATCH):
     while np.linalg.norm(r) > tol * nb and len(active) < G.shape[0]:
         score = (G.T @ r.astype(G.dtype)).astype(np.float64) / norms
         score[active] = -np.inf
-        new = np.argsort(score)[::-1][:batch]
+        new = np.argsort(score)[::-1][:max(batch, len(active) // 2)]     # the batch grows with the sample
         new = new[score[new] > 0]
         if not len(new):
             break
@@ -261,8 +262,9 @@ def check(sys_, rom: ReducedNonlinear, q: np.ndarray, tip: tuple, status=None) -
     """The reduced model's error against the full model's large deflection at the reduced state q
     (the last cycle's largest bend of a swim): the full model under the smooth load g = K V f_r(q),
     the one of the reduced basis's load space whose reduced equilibrium is q (V^T g = f_r(q), as
-    V^T K V = I), solved by Newton from V q (load steps if that fails); its tip against the
-    reduced one, relative to the reduced tip's size. (The swim's own loads cannot be used as they
+    V^T K V = I), solved from V q with the tangent there held (one factorisation; Newton and
+    load steps should that not converge); its tip against the reduced one, relative to the
+    reduced tip's size. (The swim's own loads cannot be used as they
     stand: the lattice's are point forces at its corners, and the water's stiffness, which keeps
     the fin where it is, is not in them: held fixed, their in-plane parts buckle the plate.)"""
     from . import nonlinear as nl
@@ -271,15 +273,22 @@ def check(sys_, rom: ReducedNonlinear, q: np.ndarray, tip: tuple, status=None) -
     large, V = sys_.large(), rom.V
     g = sys_.K @ (V @ rom.force(q))
     x0 = V @ q
-    order = sys_.order("u")
-
-    def factor(x, lam):
-        return ordering.LU(large.tangent_free(x), order, scaled=True)
-
-    prob = nl.Problem(lambda x, lam: large.force_free(x) - lam * g, factor, lambda lam: lam * float(np.linalg.norm(g)))
-    x, its, ok = nl.newton(prob, x0, 1.0)
-    if not ok:
-        x = nl.load_steps(prob, np.zeros_like(x0), 4, status=status, lu=sys_.factor("K")).final
     ix, iy = tip
+    lu = ordering.LU(large.tangent_free(x0), sys_.order("u"), scaled=True)
+    x, first = x0.copy(), None
+    for _ in range(CHECK_ITERATIONS):                 # the tangent at V q, held (the solve starts close)
+        dx = lu.solve(g - large.force_free(x))
+        x += dx
+        step = float(np.hypot(dx[ix], dx[iy]))
+        first = step if first is None else first
+        if step <= 1e-4 * max(np.hypot(x[ix] - x0[ix], x[iy] - x0[iy]), 1e-9 * np.hypot(x0[ix], x0[iy])):
+            break
+    else:                                              # not converging so: Newton, then load steps
+        prob = nl.Problem(lambda x_, lam: large.force_free(x_) - lam * g,
+                          lambda x_, lam: ordering.LU(large.tangent_free(x_), sys_.order("u"), scaled=True),
+                          lambda lam: lam * float(np.linalg.norm(g)))
+        x, _, ok = nl.newton(prob, x0, 1.0)
+        if not ok:
+            x = nl.load_steps(prob, np.zeros_like(x0), 4, status=status, lu=sys_.factor("K")).final
     err = float(np.hypot(x[ix] - x0[ix], x[iy] - x0[iy]) / max(np.hypot(x0[ix], x0[iy]), 1e-300))
     return {"structure_error_estimate": err, "structure_check_tip": float(np.hypot(x0[ix], x0[iy]))}
