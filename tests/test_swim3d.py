@@ -177,8 +177,9 @@ def _to_infinite_span(values):
 
 def test_heave_extrapolates_to_theodorsen_and_garrick():
     """Rigid plates of aspect ratio 8, 16, 32, 64 heaving by 0.01 c at k = 0.5: lift amplitude,
-    mean thrust and efficiency, extrapolated to infinite span, within 2 % of Theodorsen's and
-    Garrick's (measured with 12 strips: 0.6 %, 0.5 %, 0.03 %)."""
+    mean thrust, efficiency and the leading-edge suction (all of the thrust, in pure heave),
+    extrapolated to infinite span, within 2 % of Theodorsen's and Garrick's (measured with 12
+    strips: 0.6 %, 0.5 %, 0.03 %; the suction as the thrust)."""
     c, U, rho, k, h = 1.0, 1.0, 1000.0, 0.5, 0.01
     f = k * U / (np.pi * c)
     w = 2 * np.pi * f
@@ -192,12 +193,35 @@ def test_heave_extrapolates_to_theodorsen_and_garrick():
             t = np.array([o["time"] for o in out])
             lift = abs(2 * np.mean(np.array([o["lift"] for o in out]) * np.exp(-1j * w * t)))
             T, P = np.mean([o["thrust"] for o in out]), np.mean([o["power"] for o in out])
-            return lift / aspect, T / aspect, T * U / P
+            S = np.mean([o["suction"] for o in out])
+            return lift / aspect, T / aspect, T * U / P, S / aspect
         return _richardson(run)
 
     got = _to_infinite_span([per_span(a) for a in (8, 16, 32, 64)])
-    want = np.array([abs(th["lift"]), th["thrust"], th["efficiency"]])
+    want = np.array([abs(th["lift"]), th["thrust"], th["efficiency"], th["suction"]])
     assert got == pytest.approx(want, rel=0.02)
+
+
+def test_without_suction_a_heaving_plate_makes_no_thrust():
+    """A rigid rectangle of aspect ratio 2 (c 0.5 m, U 1 m/s) heaving 0.01 c at k = 0.5, 8 x 32
+    rings: a flat plate in pure heave has its normal across the stream, so all its thrust is the
+    leading-edge suction (Garrick: T = S - L alpha, alpha = 0); without suction its thrust is under
+    2 % of the thrust with it (measured: nil; when only the first row's in-plane forces were the
+    suction, 16 % stayed), and the reported suction is the thrust (1e-9)."""
+    c, U, rho, k, h = 0.5, 1.0, 1000.0, 0.5, 0.01
+    f = k * U / (np.pi * c)
+    spc = 64
+
+    def run(suction):
+        L = Lattice.of(rectangle(2, c), 8, 32)
+        s = s3.Stream3D(s3.rigid(L), L, Motion(0.0, h * c, 0.0, 2 * np.pi * f), np.zeros(3), np.zeros(3), U, rho,
+                        1 / (f * spc), suction=suction)
+        out = [s.step() for _ in range(4 * spc)][-spc:]
+        return np.mean([o["thrust"] for o in out]), np.mean([o["suction"] for o in out])
+
+    (T_on, S_on), (T_off, _) = run(True), run(False)
+    assert T_on > 0 and abs(T_off) < 0.02 * T_on
+    assert S_on == pytest.approx(T_on, rel=1e-9)
 
 
 def test_slender_plates_swim_as_lighthills_elongated_body():

@@ -258,7 +258,7 @@ class DeformedStream3D(Stream3D):
         Fu = out["Fu"]
         Vc = self._velocity(Xc, t) + np.einsum("cpm,m->pc", st.rows["centroid"], qd) @ R.T
         lead = self.seg_lead
-        n_lead = nw[:self.ns]                                       # the leading row's rings' normals
+        n_lead = nw                                                 # each spanwise segment's ring's normal
         Fl = Fs[lead]
         lead_inplane = Fl - np.einsum("pk,pk->p", Fl, n_lead)[:, None] * n_lead
         F = Fs.sum(axis=0) + Fu.sum(axis=0)

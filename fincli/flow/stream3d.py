@@ -37,7 +37,10 @@ cannot (the leading-edge suction, the induced drag, the pressure on the deflecte
 slope). Their normal part and the plate's loads differ only by the bound rings' own in-plane
 velocity, which the linear loads leave out: 3.5e-6 on rectangles, 6e-4 of the peak on the
 shipped planform. The leading-edge suction is the
-in-plane force on the leading row's spanwise segments (`suction`: its thrust share); without
+in-plane force on every row's spanwise segments (`suction`: its thrust share; the edge's
+singularity that a continuous sheet puts at its leading edge is spread over the rows of a
+lattice, which the first row alone held to 84 %: a flat plate in pure heave kept 16 % of its
+thrust without suction, where Garrick gives it none); without
 `leading_edge_suction` it is left out. The power is the rate of work of these forces on the
 plate's motion (the frame's and, through the loads the plate feels, its own).
 """
@@ -159,7 +162,8 @@ class Stream3D:
     def _bound_segments(self):
         """The bound lattice's net segments (A, B, rows (k, N) giving each one's circulation from
         the rings'): the spanwise lines 0..nc-1 (the trailing edge's cancels against the newest
-        wake row) and the streamwise columns, in the fin frame. kind: 0 spanwise, 1 leading."""
+        wake row) and the streamwise columns, in the fin frame. seg_lead: the spanwise ones, whose
+        in-plane forces are the leading-edge suction."""
         R = self.body["rings"]
         nc, ns = self.nc, self.ns
         N = nc * ns
@@ -174,7 +178,7 @@ class Stream3D:
                 if i:
                     r[idx[i - 1, j]] = -1.0
                 rows.append(r)
-                lead.append(i == 0)
+                lead.append(True)
         for i in range(nc):
             for j in range(ns + 1):
                 A.append(R[i, j])
