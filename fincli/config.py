@@ -1,4 +1,4 @@
-"""YAML case -> validated, typed case (SPEC.md section 6).
+"""YAML case -> validated, typed case (docs/reference.md).
 
 `load_case(path)` reads a file (following `extends:`), `parse_case(text, source)` a string.
 Every key has a default except `fin.layers`; unknown keys, wrong types and non-physical
@@ -207,7 +207,7 @@ class StaticLoads:
 
 @dataclass(frozen=True)
 class Swim:
-    """`fin swim`: the fin at speed U in a stream (SPEC.md section 10). None: auto."""
+    """`fin swim`: the fin at speed U in a stream (docs/reference.md). None: auto."""
 
     speed: float = 2.0                 # m/s
     cycles: int | None = None          # kicks from rest (auto: until the last two agree)

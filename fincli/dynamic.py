@@ -1,4 +1,4 @@
-"""Heave and pitch in the ankle's moving frame (paper section 4, SPEC.md section 5).
+"""Heave and pitch in the ankle's moving frame (paper section 4, docs/reference.md).
 
 The frame turns by theta(t) = theta0 sin(2 pi f t) and heaves by h(t) = h0 sin(2 pi f t - psi).
 In it every particle feels (x, y from the pivot O, paper eq. 5)

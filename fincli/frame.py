@@ -1,4 +1,4 @@
-"""The ankle's moving frame: the four linear fields of its load (paper eq. 5, SPEC.md section 5).
+"""The ankle's moving frame: the four linear fields of its load (paper eq. 5, docs/reference.md).
 
 In the frame turning by theta(t) and heaving by h(t) every particle feels, with X = x - x_O,
 Y = y - y_O from the pivot O,

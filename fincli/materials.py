@@ -33,7 +33,7 @@ class Orthotropic:
 
 
 def rule_of_mixtures(Vf, Ef, nuf, rhof, Em, num, rhom) -> Orthotropic:
-    """Voigt/Reuss bounds for a unidirectional ply (SPEC.md section 2).
+    """Voigt/Reuss bounds for a unidirectional ply (docs/reference.md).
 
     E1 = Vf Ef + Vm Em, E2 = E3 = 1 / (Vf/Ef + Vm/Em), nu12 = nu13 = Vf nuf + Vm num,
     G12 = G13 = 1 / (Vf/Gf + Vm/Gm), nu23 = nu12, G23 = E2 / (2 (1 + nu23)).

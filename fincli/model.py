@@ -26,7 +26,7 @@ G = 9.81                  # m/s^2, for a fin's own weight (`fin static`)
 
 @dataclass(frozen=True)
 class PoolWater:
-    """The water of a pool on its pressure nodes and its coupling to the fin (SPEC.md section 4):
+    """The water of a pool on its pressure nodes and its coupling to the fin (docs/reference.md):
     H = int grad psi . grad psi / rho0, Q = int psi psi / (rho0 c0^2), B the absorbing sides'
     int psi psi / (rho0 c0) (None without), C (n_u, n_p) the coupling, fp_basis (4, n_p) the
     frame's loads on the water, force_rows (r, n_p) the rows of the water's load on the fin that

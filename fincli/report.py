@@ -475,7 +475,7 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
     paper = paper_tables()
     lines = ["# fincli seed study: our numbers beside the paper's", "",
              "Mahiou, Razafimahery & Rakotomanana, COMPDYN 2011. The paper's ply constants are not all "
-             "published (SPEC.md section 8), so its frequencies are not a target; the order of the layups "
+             "published (docs/reference.md), so its frequencies are not a target; the order of the layups "
              "by f1 inside each family is the comparison that carries over.", "",
              "Cases: " + ", ".join(f"`{c.name}` ({'/'.join(str(int(a)) for a in c.angles)} deg)" for c in cases), "",
              "## Frequencies", ""]

@@ -1,4 +1,4 @@
-"""The HDF5 result layout (SPEC.md section 7): written atomically, read back.
+"""The HDF5 result layout (docs/reference.md): written atomically, read back.
 
     /                     attrs: software, version, format, created (ISO 8601), complete, name
     /config               the resolved config, YAML text

@@ -242,3 +242,55 @@ def test_spec_example_table_matches_the_file(tmp_path):
         kinds = [x[4] for x in rows]
         share = f["modal/water/fin_energy_fraction"][()]
         assert kinds == ["fin" if s > 0.5 else "pool" for s in share]
+
+
+def _documented_keys() -> set:
+    """Every key path the reference names in its tables (a cell's `.x` after `a.b.c` is `a.b.x`)."""
+    import re
+
+    keys = set()
+    for line in (ROOT / "docs" / "reference.md").read_text().splitlines():
+        if not line.startswith("| `"):
+            continue
+        cell = line.split("|")[1]
+        last = None
+        for tok in re.findall(r"`([^`]+)`", cell):
+            if tok.startswith(".") and last:
+                tok = last.rsplit(".", 1)[0] + tok
+            keys.add(tok)
+            last = tok
+    return keys
+
+
+def _printed_keys(data, prefix="") -> set:
+    """The key paths of the values of a resolved case as `fin validate` prints it (list items as
+    [], material names as NAME; the sections that hold them are not values)."""
+    out = set()
+    if isinstance(data, dict):
+        for k, v in data.items():
+            path = f"{prefix}.{k}" if prefix else str(k)
+            if prefix == "materials":
+                path = "materials.NAME"
+            if not isinstance(v, dict) and not (isinstance(v, list) and v and isinstance(v[0], dict)):
+                out.add(path)
+            out |= _printed_keys(v, path)
+    elif isinstance(data, list) and data and isinstance(data[0], dict):
+        for v in data:
+            out |= _printed_keys(v, prefix + "[]")
+    return out
+
+
+@pytest.mark.parametrize("config", ["A-3L.yaml", "3d/A-4L.yaml"])
+def test_every_key_fin_validate_prints_is_documented(config):
+    """docs/reference.md, the project's own reference, names every key of a resolved case (2D and
+    3D), with micromechanics' and orthotropic constants both (an orthotropic ply is validated too)."""
+    import yaml
+
+    r = fin("validate", ROOT / "configs" / config)
+    assert r.returncode == 0, r.stderr
+    printed = _printed_keys(yaml.safe_load(r.stdout))
+    ortho = {f"materials.NAME.orthotropic.{k}" for k in ("E1", "E2", "E3", "G12", "G13", "G23", "nu12", "nu13",
+                                                         "nu23", "density")}
+    missing = sorted((printed | ortho | {"extends", "fin.layers[].thickness", "fin.layers[].material"})
+                     - _documented_keys())
+    assert not missing, missing

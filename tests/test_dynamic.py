@@ -1,4 +1,4 @@
-"""Time integration and the moving-frame loads against closed forms (SPEC.md sections 5, 8)."""
+"""Time integration and the moving-frame loads against closed forms (docs/reference.md, 8)."""
 
 import numpy as np
 import pytest

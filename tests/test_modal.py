@@ -1,4 +1,4 @@
-"""Fin and fin-water eigenvalues against independent values (SPEC.md section 8)."""
+"""Fin and fin-water eigenvalues against independent values (docs/reference.md)."""
 
 import numpy as np
 import pytest

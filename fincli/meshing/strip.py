@@ -1,5 +1,5 @@
 """The 2D strip's mesh: the pool rectangle [0, L] x [0, H] fragmented with one rectangle per ply,
-one conforming triangle mesh of the water and the plies (SPEC.md section 1).
+one conforming triangle mesh of the water and the plies (docs/reference.md).
 
 Physical groups: `ply1` .. `plyN` and `water` (surfaces); `clamp` (the root edge), `wetted`
 (every fin edge touching water, root edge included) and `top`, `bottom`, `left`, `right` (pool

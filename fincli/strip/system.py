@@ -1,4 +1,4 @@
-"""One case's coupled matrices, dof maps and boundary conditions (SPEC.md section 4).
+"""One case's coupled matrices, dof maps and boundary conditions (docs/reference.md).
 
     M u'' + K u + C p = f_s(t)
     Q p'' + H p - C^T u'' = f_p(t)

@@ -1,4 +1,4 @@
-"""The study file (SPEC.md section 9): a base case, the case keys to vary, how to sample them,
+"""The study file (docs/reference.md): a base case, the case keys to vary, how to sample them,
 what each design runs, and for `fin optimize` the variables, objectives and constraints.
 
     base: ../configs/A-3L.yaml               # relative to the study file
