@@ -244,7 +244,7 @@ def solve_water(sys_: System, k: int, shift_hz: float = 0.5) -> ModalResult:
     t0 = time.perf_counter()
     sc = CoupledScaling.of(sys_)
     nu_, n = sys_.n_u, sys_.n_u + sys_.n_p
-    closed = not _pressure_fixed(sys_)
+    closed = not pressure_fixed(sys_)
     if not closed:
         # sigma = 0: A = [K sC; 0 rsH] is block upper triangular, so OP = A^-1 B needs only the
         # factors of K and H (shared with the other media), not an LU of the coupled matrix.
@@ -298,7 +298,7 @@ def static_response(sys_: System, fs: np.ndarray, fp: np.ndarray) -> tuple[np.nd
     return sys_.factor("K").solve(fs - sys_.C @ p), p
 
 
-def _pressure_fixed(sys_: System) -> bool:
+def pressure_fixed(sys_: System) -> bool:
     """A free pool side (p = 0) makes H regular."""
     return any(v == "free" for v in sys_.case.pool.boundaries.values())
 
@@ -388,7 +388,7 @@ def solve_incompressible(sys_: System, k: int) -> ModalResult:
     """
     if not sys_.has_water:
         raise SolverError("the system was assembled without water")
-    if not _pressure_fixed(sys_):
+    if not pressure_fixed(sys_):
         raise SolverError("water-incompressible needs a free pool side (p = 0) to fix the pressure level")
     _check_modes(sys_, k)
     t0 = time.perf_counter()

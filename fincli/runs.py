@@ -175,7 +175,7 @@ def _integrate(sys_: System, duration, time_step, progress, status, warn):
     say = status or (lambda msg: None)
     d = sys_.case.dynamic
     solver = d.solver
-    if solver == "reduced" and not modal._pressure_fixed(sys_):
+    if solver == "reduced" and not modal.pressure_fixed(sys_):
         warn("the reduced solver needs a free pool side (H regular): solving on the full model")
         solver = "full"
     if solver == "reduced":

@@ -179,8 +179,8 @@ class LatticeFlow:
         s = self.stream
         t = s.n * s.dt
         _, R, _, _ = s.frame(t)
-        line = s._world(s._fin(self.line), t) + (self.W_line @ s.q[-1])[:, None] * R[:, 1][None]
-        return {"time": t, "fin": line, "outline": s._world(s._fin(self.outline), t),
+        line = s.world(s.fin_points(self.line), t) + (self.W_line @ s.q[-1])[:, None] * R[:, 1][None]
+        return {"time": t, "fin": line, "outline": s.world(s.fin_points(self.outline), t),
                 "wake": corner_mean(s.wake_pts).reshape(-1, 3), "strength": s.wake_G.ravel()}
 
     def through(self) -> bool:
@@ -323,8 +323,8 @@ class DeformedLatticeFlow(LatticeFlow):
         q = s.q[-1]
         self.states.append((t, q.copy(), s.qd[-1].copy(), s.qd[-2].copy() if len(s.qd) > 1 else s.qd[-1].copy(),
                             s.forces))
-        line = s._world(s._fin(self.line) + (self.line_rows @ q).T, t)
-        outline = s._world(s._fin(self.outline) + (self.outline_rows @ q).T, t)
+        line = s.world(s.fin_points(self.line) + (self.line_rows @ q).T, t)
+        outline = s.world(s.fin_points(self.outline) + (self.outline_rows @ q).T, t)
         return {"time": t, "fin": line, "outline": outline, "wake": corner_mean(s.wake_pts).reshape(-1, 3),
                 "strength": s.wake_G.ravel()}
 

@@ -154,7 +154,7 @@ def test_water_modes_do_not_depend_on_the_operator(wet_2ply, monkeypatch):
     within the precision of the lowest ones (see the energy test above); and ARPACK in place
     of the unrestarted Arnoldi gives them too."""
     s, w, _, _ = wet_2ply
-    monkeypatch.setattr(modal, "_pressure_fixed", lambda sys_: False)
+    monkeypatch.setattr(modal, "pressure_fixed", lambda sys_: False)
     shifted = modal.solve_water(s, 8)
     monkeypatch.undo()
     np.testing.assert_allclose(shifted.frequency, w.frequency, rtol=1e-6)

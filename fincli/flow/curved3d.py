@@ -50,7 +50,7 @@ class DeformedStream3D(Stream3D):
         L = self.lattice
         st = self.structure
         nc, ns = self.nc, self.ns
-        self.base = {"corners": self._fin(L.rings).reshape(-1, 3), "colloc": self.body["collocation"].reshape(-1, 3),
+        self.base = {"corners": self.fin_points(L.rings).reshape(-1, 3), "colloc": self.body["collocation"].reshape(-1, 3),
                      "centroid": self.body["centroid"].reshape(-1, 3), "seg": self.seg_at}
         # each ring's four corners in the corner grid (for the normals) and its segments' corners
         idx = np.arange((nc + 1) * (ns + 1)).reshape(nc + 1, ns + 1)
@@ -129,8 +129,8 @@ class DeformedStream3D(Stream3D):
         N = self.nc * self.ns
         uk = lat.unit_velocity(Pk, rA, rB, self.core).reshape(len(Pk), N, 4, 3).sum(axis=2)       # fin frame
         us = lat.unit_velocity(Ps, rA, rB, self.core).reshape(len(Ps), N, 4, 3).sum(axis=2)
-        Xk, Xs = self._world(Pk, t), self._world(Ps, t)
-        te_now = self._world(grid[-1], t)
+        Xk, Xs = self.world(Pk, t), self.world(Ps, t)
+        te_now = self.world(grid[-1], t)
         wa, wb = lat.ring_segments(self._newest(te_now))
         uw = lat.unit_velocity(np.vstack([Xk, Xs]), wa.reshape(-1, 3), wb.reshape(-1, 3), self.core)
         uw = uw.reshape(len(uw), self.sub, self.ns, 4, 3).sum(axis=3)
@@ -157,7 +157,7 @@ class DeformedStream3D(Stream3D):
         n, d1, d2, ncr = self.normals(corners)                     # fin frame
         nw = n @ R.T
         Pk, Ps, Pc = self.points(q, "colloc"), self.points(q, "seg"), self.points(q, "centroid")
-        Xk, Xs = self._world(Pk, t), self._world(Ps, t)
+        Xk, Xs = self.world(Pk, t), self.world(Ps, t)
         rows = st.rows
         Vk = self._velocity(Xk, t) + (np.einsum("cpm,m->pc", rows["colloc"], qd)) @ R.T
         Vs = self._velocity(Xs, t) + (np.einsum("cpm,m->pc", rows["seg"], qd)) @ R.T
@@ -235,7 +235,7 @@ class DeformedStream3D(Stream3D):
         self.q, self.qd, self.G = (self.q + [q])[-2:], (self.qd + [qd])[-2:], (self.G + [G])[-2:]
         self.q_hist, self.G_hist = (self.q_hist + [q])[-3:], (self.G_hist + [G])[-3:]
         loads = self._loads3(ctx, q, qd, G, out)
-        te_now = self._world(out["corners"].reshape(self.nc + 1, self.ns + 1, 3)[-1], ctx["t"])
+        te_now = self.world(out["corners"].reshape(self.nc + 1, self.ns + 1, 3)[-1], ctx["t"])
         self.wake_pts = np.vstack([te_now[None], self.wake_pts])
         self.wake_G = np.vstack([G[self.te][None], self.wake_G])
         self.wake_dur = np.concatenate([[1], self.wake_dur])
@@ -254,7 +254,7 @@ class DeformedStream3D(Stream3D):
         V = stream + ctx["vw_s"] - Vs + np.einsum("pjk,j->pk", ctx["u_new_s"], G[self.te]) \
             + np.einsum("snk,n->sk", ctx["us"], G) @ R.T
         Fs = rho * gam[:, None] * np.cross(V, l)
-        Xc = self._world(out["Pc"], t)
+        Xc = self.world(out["Pc"], t)
         Fu = out["Fu"]
         Vc = self._velocity(Xc, t) + np.einsum("cpm,m->pc", st.rows["centroid"], qd) @ R.T
         lead = self.seg_lead
@@ -271,7 +271,7 @@ class DeformedStream3D(Stream3D):
             power += np.einsum("sk,sk->", lead_inplane, Vs[lead])
         c = self.motion.load_coefficients(t)
         frame = st.F @ c + c[2] * (st.MJ @ q) + c[3] * (st.Mxy @ q)
-        rel = stream - self._velocity(self._world(self.root_le, t), t)
+        rel = stream - self._velocity(self.world(self.root_le, t), t)
         return {"time": t, "incidence": float(np.arctan2(rel @ R[:, 1], rel @ R[:, 0])), "thrust": -F[0],
                 "lift": F[1], "side_force": F[2], "moment": Mo[2], "roll_moment": Mo[0], "yaw_moment": Mo[1],
                 "power": power, "suction": -lead_inplane.sum(axis=0)[0], "tip": st.tip @ q,
@@ -282,7 +282,7 @@ def _convect_free(self) -> None:
     """The free wake moved by U dt and the velocity the deformed rings and the wake induce."""
     t = self.n * self.dt
     P = self.wake_pts.reshape(-1, 3)
-    grid = self._world(self.points(self.q[-1], "corners"), t).reshape(self.nc + 1, self.ns + 1, 3)
+    grid = self.world(self.points(self.q[-1], "corners"), t).reshape(self.nc + 1, self.ns + 1, 3)
     A, B = lat.ring_segments(grid)
     v = self.wake_velocity(P, grid[-1]) + lat.velocity(P, A.reshape(-1, 3), B.reshape(-1, 3),
                                                       np.repeat(self.G[-1], 4), self.core)

@@ -116,8 +116,8 @@ class Stream3D:
         nc, ns = L.shape
         self.nc, self.ns = nc, ns
         self.core = L.core
-        self.body = {k: self._fin(getattr(L, k)) for k in ("rings", "collocation", "centroid")}
-        self.root_le = self._fin(L.leading[ns // 2])              # the stream is met here (incidence)
+        self.body = {k: self.fin_points(getattr(L, k)) for k in ("rings", "collocation", "centroid")}
+        self.root_le = self.fin_points(L.leading[ns // 2])              # the stream is met here (incidence)
         A, B = lat.ring_segments(self.body["rings"])                 # (nc, ns, 4, 3)
         self.ring_A, self.ring_B = A.reshape(-1, 3), B.reshape(-1, 3)
         P = self.body["collocation"].reshape(-1, 3)
@@ -134,14 +134,14 @@ class Stream3D:
         self.sub = int(np.clip(np.ceil(self.U * self.dt / max(gap, 1e-12)), 1, SUB_MAX))
         m = st.size
         self.q, self.qd, self.G = [np.zeros(m)], [np.zeros(m)], [np.zeros(N)]
-        te0 = self._world(self.body["rings"][-1], 0.0)
+        te0 = self.world(self.body["rings"][-1], 0.0)
         self.wake_pts = te0[None]                                     # (rows + 1, ns + 1, 3)
         self.wake_G = np.zeros((0, ns))
         self.wake_dur = np.zeros(0, int)                              # steps each row spans
 
     # -- geometry
 
-    def _fin(self, xz: np.ndarray) -> np.ndarray:
+    def fin_points(self, xz: np.ndarray) -> np.ndarray:
         """Planform points (..., 2) -> fin-frame points (..., 3)."""
         return np.stack([self.origin[0] + xz[..., 0], np.full(xz.shape[:-1], self.origin[1]), xz[..., 1]], axis=-1)
 
@@ -150,7 +150,8 @@ class Stream3D:
         O = self.pivot + np.array([0.0, float(self.motion.heave(t)), 0.0])
         return O, _rot(th), np.array([0.0, float(self.motion.heave(t, 1)), 0.0]), float(self.motion.theta(t, 1))
 
-    def _world(self, xi: np.ndarray, t: float) -> np.ndarray:
+    def world(self, xi: np.ndarray, t: float) -> np.ndarray:
+        """Fin-frame points (..., 3) -> their places in the stream at t."""
         O, R, _, _ = self.frame(t)
         return O + (xi - self.pivot) @ R.T
 
@@ -192,7 +193,7 @@ class Stream3D:
                 lead.append(False)
         self.seg_rows = np.array(rows)
         self.seg_lead = np.array(lead)
-        self.seg_at = self._fin(self.lattice.segment_points)          # where each one's force is taken
+        self.seg_at = self.fin_points(self.lattice.segment_points)          # where each one's force is taken
         self.seg_l = np.array(B) - np.array(A)                        # each one's vector, fin frame
         return np.array(A), np.array(B)
 
@@ -257,9 +258,9 @@ class Stream3D:
             self.wake_pts = self.wake_pts + np.array([U * self.dt, 0.0, 0.0])
         O, R, _, _ = self.frame(t)
         nrm, tx, tz = R[:, 1], R[:, 0], R[:, 2]
-        Xk = self._world(self.body["collocation"].reshape(-1, 3), t)
-        mids = self._world(self.seg_at, t)
-        te_now = self._world(self.body["rings"][-1], t)
+        Xk = self.world(self.body["collocation"].reshape(-1, 3), t)
+        mids = self.world(self.seg_at, t)
+        te_now = self.world(self.body["rings"][-1], t)
         vw = self.wake_velocity(np.vstack([Xk, mids]), te_now)
         wa, wb = lat.ring_segments(self._newest(te_now))               # (sub, ns, 4, 3)
         nk = len(Xk)
@@ -351,14 +352,14 @@ class Stream3D:
         st, L, rho, U = self.structure, self.lattice, self.rho, self.U
         nrm = R[:, 1]
         a, b = self.segments
-        A, B = self._world(a, t), self._world(b, t)
-        mid = self._world(self.seg_at, t)
+        A, B = self.world(a, t), self.world(b, t)
+        mid = self.world(self.seg_at, t)
         gam = self.seg_rows @ G
         # the water's velocity relative to each segment: the frame's motion and the plate's own
         V = (np.array([U, 0.0, 0.0]) - self._velocity(mid, t) + v_wake
              + np.einsum("snk,n->sk", self.seg_unit, G) @ R.T - np.outer(st.W_s @ qd, nrm))
         Fs = rho * gam[:, None] * np.cross(V, B - A)
-        Xc = self._world(self.body["centroid"].reshape(-1, 3), t)
+        Xc = self.world(self.body["centroid"].reshape(-1, 3), t)
         area = L.area.ravel()
         tilted = nrm[None] - np.outer(st.Wx_c @ q, R[:, 0]) - np.outer(st.Wz_c @ q, R[:, 2])
         Fu = rho * (dG * area)[:, None] * tilted                      # along the deflected normal
@@ -376,7 +377,7 @@ class Stream3D:
         if not self.suction:
             power += np.einsum("sk,sk->", lead_inplane, self._velocity(mid[self.seg_lead], t))
         frame = st.F @ self.motion.load_coefficients(t)
-        rel = np.array([U, 0.0, 0.0]) - self._velocity(self._world(self.root_le, t), t)
+        rel = np.array([U, 0.0, 0.0]) - self._velocity(self.world(self.root_le, t), t)
         return {"time": t, "incidence": float(np.arctan2(rel @ nrm, rel @ R[:, 0])), "thrust": -F[0], "lift": F[1], "side_force": F[2], "moment": Mo[2], "roll_moment": Mo[0],
                 "yaw_moment": Mo[1], "power": power, "suction": -lead_inplane.sum(axis=0)[0],
                 "tip": st.tip @ q, "normal_on_plate": float(fs.sum() + fu.sum()),
@@ -387,8 +388,8 @@ class Stream3D:
         """Move the wake's points by U dt and the velocity the rings and the wake induce there."""
         t = self.n * self.dt
         P = self.wake_pts.reshape(-1, 3)
-        A, B = self._world(self.ring_A, t), self._world(self.ring_B, t)
-        te = self._world(self.body["rings"][-1], t)
+        A, B = self.world(self.ring_A, t), self.world(self.ring_B, t)
+        te = self.world(self.body["rings"][-1], t)
         v = self.wake_velocity(P, te) + lat.velocity(P, A, B, np.repeat(self.G[-1], 4), self.core)
         self.wake_pts = (P + self.dt * (v + np.array([self.U, 0.0, 0.0]))).reshape(self.wake_pts.shape)
 
@@ -425,17 +426,17 @@ def steady(lattice: Lattice, alpha: float, U: float = 1.0, rho: float = 1.0, wak
     the leading-edge suction in it) [N] and their coefficients on the lattice's area."""
     s = Stream3D(rigid(lattice), lattice, Held(-alpha), np.zeros(3), np.zeros(3), U, rho, 1.0)
     _, R, _, _ = s.frame(0.0)
-    te = s._world(s.body["rings"][-1], 0.0)
+    te = s.world(s.body["rings"][-1], 0.0)
     c = float(np.max(lattice.rings[-1, :, 0] - lattice.leading[:, 0]))
     wa, wb = lat.ring_segments(np.stack([te, te + np.array([wake * c, 0.0, 0.0])]))
     wa, wb = wa.reshape(-1, 3), wb.reshape(-1, 3)
-    Xk = s._world(s.body["collocation"].reshape(-1, 3), 0.0)
+    Xk = s.world(s.body["collocation"].reshape(-1, 3), 0.0)
     nrm = R[:, 1]
     Aeff = s.A.copy()
     Aeff[:, s.te] += lat.unit_velocity(Xk, wa, wb, s.core).reshape(len(Xk), s.ns, 4, 3).sum(axis=2) @ nrm
     G = np.linalg.solve(Aeff, -np.full(len(Xk), U * nrm[0]))
-    a, b = s._world(s.segments[0], 0.0), s._world(s.segments[1], 0.0)
-    at = s._world(s.seg_at, 0.0)
+    a, b = s.world(s.segments[0], 0.0), s.world(s.segments[1], 0.0)
+    at = s.world(s.seg_at, 0.0)
     V = (np.array([U, 0.0, 0.0]) + np.einsum("snk,n->sk", s.seg_unit, G) @ R.T
          + lat.velocity(at, wa, wb, np.repeat(G[s.te], 4), s.core))
     F = (rho * (s.seg_rows @ G)[:, None] * np.cross(V, b - a)).sum(axis=0)
