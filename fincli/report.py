@@ -944,12 +944,18 @@ def write_study_report(study_dir: str | Path, out_dir: str | Path) -> Path:
     head = [f"{c} [{units[c]}]" if units.get(c) else c for c in shown]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(shown)]
     for _, r in df.iterrows():
-        cells = [f"{v:.5g}" if isinstance(v, float) else str(v) for v in (r[c] for c in shown)]
+        cells = [("beyond (see below)" if r[c] else "") if c == "flags" else
+                 (f"{v:.5g}" if isinstance(v, float) else str(v)) for c, v in ((c, r[c]) for c in shown)]
         lines.append("| " + " | ".join(cells) + " |")
     lines.append("")
     bad = df[df.status != "ok"]
     if len(bad):
         lines += ["## Failed designs", ""] + [f"- `{r['id']}`: {r['error']}" for _, r in bad.iterrows()] + [""]
+    beyond = df[(df.status == "ok") & (df["flags"] != "")] if "flags" in df.columns else df.iloc[:0]
+    if len(beyond):
+        lines += ["## Designs beyond the model's range", "",
+                  f"{len(beyond)} of the ok designs (their rows' `flags`):", ""] \
+            + [f"- `{r['id']}`: {r['flags']}" for _, r in beyond.iterrows()] + [""]
     pngs = sorted((src / "plots").glob("*.png")) if (src / "plots").exists() else []
     if (src / "pareto.csv").exists():
         front = pd.read_csv(src / "pareto.csv")

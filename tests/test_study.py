@@ -91,9 +91,11 @@ def metrics_from_single_runs(case_file: Path, tmp: Path) -> dict:
     with h5py.File(out) as f:
         share = f["modal/water/fin_energy_fraction"][()]
         t, thrust, lift = (f["dynamic"][k][()] for k in ("time", "thrust", "lift"))
-        # one cycle at 1 Hz in 1 s: the last complete cycle is the whole run
+        # one cycle at 1 Hz in 1 s: the last complete cycle is the run but its last sample, t = 1 s,
+        # which opens the next cycle
+        cyc = t < 1.0 - 1e-9
         return {"f1_vacuum": f["modal/vacuum/frequency"][0], "f1_water": f["modal/water/frequency"][()][share > 0.5][0],
-                "thrust_mean": thrust.mean(), "lift_rms": np.sqrt(np.mean(lift ** 2)),
+                "thrust_mean": thrust[cyc].mean(), "lift_rms": np.sqrt(np.mean(lift[cyc] ** 2)),
                 "tip_peak": np.abs(f["dynamic/tip_displacement"][()][:, 1]).max()}
 
 
@@ -288,3 +290,32 @@ def test_swim_sweep_against_single_runs(tmp_path):
                 assert row[col] == pytest.approx(a[key], rel=1e-9), col
     cols = pd.read_csv(tmp_path / "out" / "columns.csv")
     assert "swim_efficiency" in set(cols.iloc[:, 0])
+
+
+def test_a_design_beyond_the_models_range_is_flagged():
+    """An ok design whose pool tip swings beyond 20 % of the length (d0028 of the shipped A-3L sweep
+    swung 1.367 m on a 0.8 m fin), whose linear swim bends beyond 10 %, or whose swim makes drag, is
+    flagged in its row; one inside every range is not."""
+    from fincli.config import load_case
+    from fincli.study.designs import range_flags
+
+    case = load_case(Path(__file__).resolve().parents[1] / "configs" / "A-3L.yaml")
+    assert range_flags({"tip_peak": 0.1, "swim_tip_peak": 0.05, "_regime": "propulsion"}, case) == ""
+    f = range_flags({"tip_peak": 1.367}, case)
+    assert "1.37 m beyond 20% of the length" in f
+    assert "fin.deflection: large" in range_flags({"swim_tip_peak": 0.12}, case)
+    assert "drag" in range_flags({"_regime": "drag"}, case)
+
+
+def test_the_shipped_sweep_has_no_design_that_fails_by_construction():
+    """Every design of configs/studies/A-3L-sweep.yaml is a valid case (its second ply never
+    longer than the first nor shorter than the third)."""
+    from fincli.config import with_values
+    from fincli.study.designs import sample
+    from fincli.study.spec import load_study
+
+    st = load_study(Path(__file__).resolve().parents[1] / "configs" / "studies" / "A-3L-sweep.yaml")
+    designs = sample(st.vary, st.sampling, st.samples, st.seed)
+    assert len(designs) == 36
+    for values in designs:
+        with_values(st.base, values)

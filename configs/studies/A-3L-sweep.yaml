@@ -3,7 +3,7 @@
 #   fin sweep configs/studies/A-3L-sweep.yaml -o studies/A-3L
 base: ../A-3L.yaml
 vary:
-  fin.layers[1].length: [0.4, 0.5, 0.6]
+  fin.layers[1].length: [0.5, 0.6, 0.7]   # the third ply is 0.5 m long: a second ply no shorter
   fin.layers[1].angle: [0, 45, 90]
   dynamic.kinematics.frequency: {from: 0.2, to: 0.8, num: 4}
 sampling: grid

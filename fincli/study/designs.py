@@ -123,7 +123,28 @@ def metrics_of(result_path, case) -> dict:
             out.update(swim_thrust=float(a["mean_thrust"]), swim_net_thrust=float(a["net_thrust"]),
                        swim_power=float(a["mean_power"]), swim_efficiency=float(a["efficiency"]),
                        strouhal=float(a["strouhal"]), swim_tip_peak=float(a["tip_peak"]))
+            out["_regime"] = str(a.get("regime", "propulsion"))
+    out["flags"] = range_flags(out, case)
+    out.pop("_regime", None)
     return out
+
+
+def range_flags(metrics: dict, case) -> str:
+    """What puts a design beyond the model's range ("" when nothing does): the pool's tip beyond
+    LARGE_DEFLECTION of the length (the linear pool model), the swim's beyond SMALL_DEFLECTION with
+    the linear structure, a swim that makes drag or takes power from the water."""
+    from ..dynamic import LARGE_DEFLECTION, SMALL_DEFLECTION
+
+    L = case.fin.length
+    flags = []
+    if metrics.get("tip_peak", 0.0) > LARGE_DEFLECTION * L:
+        flags.append(f"tip {metrics['tip_peak']:.3g} m beyond {LARGE_DEFLECTION:.0%} of the length (linear pool model)")
+    if case.fin.deflection == "small" and metrics.get("swim_tip_peak", 0.0) > SMALL_DEFLECTION * L:
+        flags.append(f"swim tip {metrics['swim_tip_peak']:.3g} m beyond {SMALL_DEFLECTION:.0%} of the length "
+                     "(fin.deflection: large)")
+    if metrics.get("_regime", "propulsion") != "propulsion":
+        flags.append(f"swim regime {metrics['_regime']} (no efficiency)")
+    return "; ".join(flags)
 
 
 # ----------------------------------------------------------------------------- constraints

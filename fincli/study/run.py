@@ -238,8 +238,9 @@ def _optimize(study: Study, out: Path, eng, keep: bool, resume: bool, progress, 
                 env = ds.constraint_env(row, case)
                 values = [c.value(env) for c in opt.constraints]
                 trial.set_user_attr("constraints", values)
-                if modern and values:
-                    trial.set_constraint(values)
+                if modern:
+                    for i, v in enumerate(values):
+                        trial.set_constraint(f"c{i}", float(v))
                 st.tell(trial, [float(v) for v in objs])
             else:
                 st.tell(trial, state=optuna.trial.TrialState.FAIL)

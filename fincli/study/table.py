@@ -33,7 +33,9 @@ def columns(keys: list, metrics: tuple) -> list[tuple[str, str, str]]:
     """(name, units, description) of every column, in order."""
     cols = [("id", "", "design id; DIR/cases/<id>.yaml is its case")]
     cols += [(k, key_units(k), "varied case key") for k in keys]
-    cols += [("status", "", "ok or failed"), ("error", "", "why a design failed")]
+    cols += [("status", "", "ok or failed"), ("error", "", "why a design failed"),
+             ("flags", "", "what puts an ok design beyond the model's range (a tip beyond its limit, a swim "
+                           "without propulsion)")]
     if any(METRICS[m][1] == "dynamic" for m in metrics):
         cols.append(("window", "", "what thrust_mean, lift_rms, moment_rms are taken over: last cycle or whole run"))
     cols += [(m, METRICS[m][0], METRICS[m][2]) for m in METRICS if m in metrics]
@@ -45,7 +47,7 @@ def frame(rows: list[dict], cols):
     import pandas as pd
 
     names = [c[0] for c in cols]
-    df = pd.DataFrame([{n: r.get(n, "" if n in ("error", "window") else math.nan) for n in names} for r in rows],
+    df = pd.DataFrame([{n: r.get(n, "" if n in ("error", "window", "flags") else math.nan) for n in names} for r in rows],
                       columns=names)
     return df.sort_values("id", kind="stable").reset_index(drop=True)
 
