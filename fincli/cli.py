@@ -9,6 +9,7 @@ read-only or forbidden folder) exit 1 with one line; Ctrl-C exits 130 and SIGTER
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import signal
 import sys
@@ -462,7 +463,8 @@ def format_swim_summary(name: str, a: dict, units: dict) -> str:
              f"  tip deflection  {a['tip_peak'] * 1e3:>11.4g} mm peak; peak incidence {a['peak_incidence']:.1f} deg",
              f"  lift            mean {a['mean_lift']:.4g}, rms {a['lift_rms']:.4g} {F}; moment rms {a['moment_rms']:.4g} "
              f"{units['moment']}",
-             f"  the last two cycles' mean thrust and power differ by {a['error_estimate']:.1e}"]
+             f"  the last two cycles' mean thrust and power differ by {a.get('cycle_change', math.nan):.1e}; the "
+             f"last cycle's error from the periodic state, from the start-up's decay: {a['error_estimate']:.1e}"]
     if "side_force_peak" in a:
         lines.insert(-1, f"  side force      {a['side_force_peak']:>11.4g} {F} peak; roll {a['roll_moment_peak']:.4g}, "
                          f"yaw {a['yaw_moment_peak']:.4g} {units['moment']} peak")

@@ -339,7 +339,7 @@ def describe(path: str | Path) -> str:
                          f"{a['wake']}): thrust {a['mean_thrust']:.4g} {F} (suction {a['mean_suction']:.4g}), friction "
                          f"{a['friction']:.4g}, net {a['net_thrust']:.4g} {F}; power {a['mean_power']:.4g} {P}; "
                          f"efficiency {a['efficiency']:.4f}{'' if a.get('regime', 'propulsion') == 'propulsion' else ' (' + a['regime'] + ')'}; St {a['strouhal']:.3f}, k {a['reduced_frequency']:.3f}; "
-                         f"last-cycle change {a['error_estimate']:.1e}")
+                         f"cycle error {a['error_estimate']:.1e}")
         if "dynamic" in f:
             g = f["dynamic"]
             t = g["time"][()]

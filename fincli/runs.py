@@ -261,8 +261,8 @@ def run_swim(case: Case, output: str | Path, mesh_dir: str | Path = "meshes", sp
         attrs["steps_check_thrust"] = fine["mean_thrust"] / attrs["mean_thrust"] - 1
         attrs["steps_check_power"] = fine["mean_power"] / attrs["mean_power"] - 1
         attrs["steps_check_efficiency"] = fine["efficiency"] / attrs["efficiency"] - 1
-    if case.swim.cycles is None and cycles is None and attrs["error_estimate"] >= swim.CYCLE_TOLERANCE:
-        warn(f"the last two of {attrs['cycles']} cycles still differ by {attrs['error_estimate']:.1e} in mean thrust "
+    if case.swim.cycles is None and cycles is None and attrs["cycle_change"] >= swim.CYCLE_TOLERANCE:
+        warn(f"the last two of {attrs['cycles']} cycles still differ by {attrs['cycle_change']:.1e} in mean thrust "
              "or power; set swim.cycles higher")
     units = models.of(case).units
     with ResultWriter(output, case) as w:

@@ -11,7 +11,8 @@ power, and the efficiency a swimmer gets for them.
   one element shed a step (`flow.sheet`, `flow.wake`), solved with the fin in one linear
   system a step (`flow.stream2d`).
 - The periodic state: from the fin and the water at rest, `swim.cycles` kicks (`auto`: until the
-  means of thrust and power over the last two cycles agree within CYCLE_TOLERANCE), of
+  means of thrust and power over the last two cycles agree within CYCLE_TOLERANCE: the
+  `cycle_change`; `error_estimate` fits the start-up's decay, `cycle_error`), of
   `swim.steps_per_cycle` steps (`auto`: at least 128, and at least 16 per chord the stream
   travels); the last cycle is reported.
 - Friction: the ITTC-1957 line on both faces, D = C_f rho U^2 c, C_f = 0.075 / (log10 Re - 2)^2
@@ -495,7 +496,8 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
         "elastic_power_water": hist["water_on_elastic"][sel].mean(),
         "energy_residual": abs(hist["frame_on_elastic"][sel].mean() + hist["water_on_elastic"][sel].mean())
         / abs(P) if P else math.nan,
-        "error_estimate": _change(means[-2], means[-1]) if len(means) > 1 else math.nan,
+        "cycle_change": _change(means[-2], means[-1]) if len(means) > 1 else math.nan,
+        "error_estimate": cycle_error(means),
     }
     for extra in ("side_force", "roll_moment", "yaw_moment"):
         if extra in hist:
@@ -535,6 +537,36 @@ def regime_line(attrs: dict, units: dict) -> str | None:
         return (f"the water drives the ankle: mean power {P:.4g} {W} (the fin takes energy from the stream), mean "
                 f"thrust {T:.4g} {F}; it has no propulsive efficiency (NaN)")
     return None
+
+
+def cycle_error(means: list) -> float:
+    """The last cycle's error in mean thrust and power against the periodic state, from the start-up's
+    decay: each series' cycle means fitted by m_n = m_inf + A n^-q through the last three (the
+    transient from rest dies off algebraically, about as n^-1.6 on A-5L), the error |A n^-q| /
+    |m_n|, the larger of the two. With fewer than three cycles, or means that do not decay monotonically, the change
+    between the last two. The change alone understated the error about threefold (A-5L, 6 cycles:
+    6.0e-4 against 1.7e-3 from 24 cycles; this estimate 1.5e-3; within a factor 1.6 from 4 to 11
+    cycles)."""
+    if len(means) < 2:
+        return math.nan
+    if len(means) < 3:
+        return _change(means[-2], means[-1])
+    n = len(means)
+    out = []
+    for k in range(2):
+        a, b, c = (m[k] for m in means[-3:])
+        scale = max(abs(c), 1e-12)
+        r = (c - b) / (b - a) if b != a else 0.0
+        err = abs(c - b)
+        if 0.0 < r < 1.0:
+            g = lambda q: (n ** -q - (n - 1) ** -q) / ((n - 1) ** -q - (n - 2) ** -q) - r  # noqa: E731
+            if g(1e-3) * g(50.0) < 0:
+                from scipy.optimize import brentq
+
+                q = brentq(g, 1e-3, 50.0)
+                err = abs((c - b) / (n ** -q - (n - 1) ** -q) * n ** -q)
+        out.append(err / scale)
+    return max(max(out), _change(means[-2], means[-1]))
 
 
 def _change(a, b) -> float:

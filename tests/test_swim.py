@@ -151,6 +151,21 @@ def test_an_efficiency_only_for_thrust_from_the_ankles_power(T, P, regime):
     assert (eta == pytest.approx(T * 1.5 / P)) if regime == "propulsion" else np.isnan(eta)
 
 
+def test_the_cycle_error_follows_the_start_ups_decay():
+    """Cycle means that settle as m_n = m + A n^-q (the start-up from rest dies off so, about as
+    n^-1.6 on A-5L): the estimate from the last three within 2 % of the true |m_n - m| / |m_n|,
+    where the change between the last two cycles is a third of it; a series that does not settle
+    monotonically falls back on that change."""
+    for q in (1.0, 1.6, 3.0):
+        means = [(5.0 * (1 + 0.02 * n ** -q), 9.0 * (1 - 0.01 * n ** -q)) for n in range(1, 7)]
+        true = max(abs(means[-1][0] / 5.0 - 1), abs(means[-1][1] / 9.0 - 1))
+        assert swim.cycle_error(means) == pytest.approx(true, rel=0.02)
+    means = [(5.0 * (1 + 0.02 * n ** -1.6), 9.0) for n in range(1, 7)]
+    assert swim._change(means[-2], means[-1]) < 0.4 * swim.cycle_error(means)
+    wobble = [(1.0, 1.0), (1.1, 1.0), (1.05, 1.0)]
+    assert swim.cycle_error(wobble) == pytest.approx(swim._change(wobble[-2], wobble[-1]))
+
+
 def test_sudden_start_against_wagner_and_the_steady_slope():
     """A plate started at 1 deg: its lift over the first ten chords of travel within 2 % of
     Wagner's (measured: 0.1 % from 0.5 semichords on), and lift / phi(s) at 40 semichords within
