@@ -119,9 +119,13 @@ class _NoError(Exception):
 
 
 def _load(config: Path, overrides: dict | None = None):
-    from .config import load_case
+    from .config import load_case, pivot_warning
 
-    return load_case(config, overrides)
+    case = load_case(config, overrides)
+    w = pivot_warning(case)
+    if w:
+        _warn(f"{config}: {w}")
+    return case
 
 
 def _overrides(**sections: dict) -> dict:

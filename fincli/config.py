@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from .materials import RULES, Orthotropic, is_positive_definite
@@ -552,6 +553,61 @@ def _planform(ck: _Checker, value, key: str = "fin.planform") -> Planform:
     return Planform(pts, sides)
 
 
+def check_pool(case: "Case") -> None:
+    """A plate in its pool (3D, only when the pool is meshed: fin swim has none): the plate (its
+    root stack's mid-plane at root y + height / 2, centred across the pool) inside the pool and the
+    pool at least as wide as the planform; ConfigError naming the key otherwise."""
+    pf = case.fin.planform
+    if pf is None:
+        return
+    ck = _Checker(case.source)
+    x0, y0 = case.fin.root
+    L, H, W = case.pool.length, case.pool.depth, case.pool.width
+    y = y0 + case.fin.height / 2
+    zs = [z for _, z in pf.outline]
+    if not (0 < x0 and x0 + pf.length < L and 0 < y < H):
+        ck.fail("fin.root", f"the plate [{x0:g}, {x0 + pf.length:g}] m long at depth {y:g} m must lie inside the "
+                            f"pool [0, {L:g}] x [0, {H:g}] m")
+    if max(zs) - min(zs) > W * (1 + 1e-9):
+        ck.fail("pool.width", f"{W:g} m is narrower than the planform ({max(zs) - min(zs):g} m across)")
+
+
+def _pivot(ck: _Checker, value, root_mid: tuple, length: float) -> tuple:
+    """The ankle in the fin frame: `root-mid` (the middle of the root edge), [x, y] in the pool's
+    coordinates, {along: f} (a fraction f of the root-to-tip length on the mid-line, behind the
+    root) or {from_root: [dx, dy]} (metres from the root's middle)."""
+    key = "fin.pivot"
+    if isinstance(value, dict):
+        ck.keys(value, ["along", "from_root"], key)
+        if len(value) != 1:
+            ck.fail(key, "give one of along: (a fraction of the length) or from_root: [dx, dy]")
+        if "along" in value:
+            a = ck.number(value["along"], f"{key}.along", lo=-1, hi=2)
+            return (root_mid[0] + a * length, root_mid[1])
+        d = value["from_root"]
+        if not isinstance(d, (list, tuple)) or len(d) != 2:
+            ck.fail(f"{key}.from_root", "expected [dx, dy] in metres from the root's middle")
+        dx, dy = ck.number(d[0], f"{key}.from_root[0]"), ck.number(d[1], f"{key}.from_root[1]")
+        return (root_mid[0] + dx, root_mid[1] + dy)
+    p = ck.point(value, key, "root-mid")
+    return root_mid if p is None else p
+
+
+def pivot_warning(case: "Case") -> str | None:
+    """A line when the ankle lies farther from the fin (its mid-line, root to tip) than the fin's
+    length: most often a point meant relative to the fin but read in the pool's coordinates."""
+    x0, y0 = case.fin.root
+    rx, ry = x0, y0 + case.fin.height / 2
+    L = case.fin.length if case.fin.planform is None else case.fin.planform.length
+    px, py = case.fin.pivot
+    d = np.hypot(px - min(max(px, rx), rx + L), py - ry)
+    if d <= L:
+        return None
+    return (f"fin.pivot [{px:g}, {py:g}] m lies {d:g} m from the fin, more than its length {L:g} m (a point is in "
+            f"the pool's coordinates, the root's middle at [{rx:g}, {ry:g}]); to give the ankle relative to the "
+            "fin, write pivot: {along: fraction} or pivot: {from_root: [dx, dy]}")
+
+
 def _kinematics(ck: _Checker, kin: dict, key: str) -> Kinematics:
     """The ankle's kick at `key`: pitch amplitude [deg], heave amplitude [m], phase [deg], frequency [Hz]."""
     return Kinematics(
@@ -664,20 +720,10 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     if root is None:
         root = ((L - plies[0].length) / 2, H / 2 - height / 2)
     x0, y0 = root
-    if model == "3d":
-        # The plate (its root stack's mid-plane) at y0 + height / 2, centred across the pool.
-        zs = [z for _, z in planform.outline]
-        if not (0 < x0 and x0 + planform.length < L and 0 < y0 + height / 2 < H):
-            ck.fail("fin.root", f"the plate [{x0:g}, {x0 + planform.length:g}] m long at depth {y0 + height / 2:g} m "
-                                f"must lie inside the pool [0, {L:g}] x [0, {H:g}] m")
-        if max(zs) - min(zs) > W * (1 + 1e-9):
-            ck.fail("pool.width", f"{W:g} m is narrower than the planform ({max(zs) - min(zs):g} m across)")
     if model == "2d" and not (0 < x0 and x0 + plies[0].length < L and 0 < y0 and y0 + height < H):
         ck.fail("fin.root", f"the fin [{x0:g}, {x0 + plies[0].length:g}] x [{y0:g}, {y0 + height:g}] m "
                             f"must lie inside the pool [0, {L:g}] x [0, {H:g}] m without touching a side")
-    pivot = ck.point(f["pivot"], "fin.pivot", "root-mid")
-    if pivot is None:
-        pivot = (x0, y0 + height / 2)
+    pivot = _pivot(ck, f["pivot"], (x0, y0 + height / 2), plies[0].length if planform is None else planform.length)
 
     m = cfg["mesh"]
     thinnest = min(p.thickness for p in plies)

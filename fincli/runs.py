@@ -19,7 +19,7 @@ from . import modal
 from . import models
 from . import reduced
 from . import static as stat
-from .config import Case, ConfigError, with_values
+from .config import Case, ConfigError, check_pool, with_values
 from .geometry import get_mesh, mesh_key
 from .model import System
 from .results import ResultWriter, estimate_size
@@ -36,6 +36,8 @@ def prepare(case: Case, mesh_dir: str | Path = "meshes", water: bool = True) -> 
     """Mesh (or reuse the stored meshes) of the case's model, assemble it, and order its dofs (the
     ordering is stored beside the mesh and reused with it). `reused`: the fin's mesh was."""
     t0 = time.perf_counter()
+    if water:
+        check_pool(case)                    # a plate's pool is checked where it is used
     kind = models.of(case)
     meshes, reused = {}, False
     for part in kind.parts(water):

@@ -370,7 +370,7 @@ def test_plate_follower_pressure_against_the_elastica(plate_strip):
 
 def test_plate_linear_limit_and_rigid_turns(plate_strip):
     """At 1e-6 of the first elastica load the plate's large deflection is its linear one within
-    1e-6; turned as a rigid body by 60 degrees about the span or about the fin's axis it stores no
+    1e-6; turned as a rigid body by 90 degrees about the span or about the fin's axis it stores no
     strain and feels no force (1e-12 of the linear model's), and at no displacement its tangent is
     the linear K."""
     s = plate_strip
@@ -381,7 +381,7 @@ def test_plate_linear_limit_and_rigid_turns(plate_strip):
     lp = s.large()
     P3 = s.mesh.points
     X = np.stack([P3[:, 0], np.zeros(len(P3)), P3[:, 1]], 1)
-    phi = np.radians(60)
+    phi = np.radians(90)
     c, sn = np.cos(phi), np.sin(phi)
     for R, beta in ((np.array([[c, -sn, 0], [sn, c, 0], [0, 0, 1]]), (-phi, 0.0)),
                     (np.array([[1, 0, 0], [0, c, -sn], [0, sn, c]]), (0.0, phi))):

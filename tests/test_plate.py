@@ -203,12 +203,17 @@ def test_3d_config_errors():
             "fin.layers[0].length", "beyond the planform"),
            ("model: 3d\nfin:\n  planform: {outline: [[0, -1], [0, 1], [1, 1], [1, -1]]}\n  layers:\n    - {length: 0.5}\n",
             "fin.layers[0].length", "whole planform"),
-           ("fin:\n  layers:\n    - {length: 0.8}\npool: {width: 2.0}\n", "pool.width", "model: 3d"),
-           ("model: 3d\nfin:\n  planform: {outline: [[0, -1], [0, 1], [1, 1], [1, -1]]}\n  layers:\n    - {length: 1}\n"
-            "pool: {width: 1.5}\n", "pool.width", "narrower than the planform")]
-    from fincli.config import ConfigError
+           ("fin:\n  layers:\n    - {length: 0.8}\npool: {width: 2.0}\n", "pool.width", "model: 3d")]
+    from fincli.config import ConfigError, check_pool
 
     for text, key, words in bad:
         with pytest.raises(ConfigError) as e:
             parse_case(text)
         assert e.value.key == key and words in e.value.message, (key, str(e.value))
+    # A pool narrower than the planform is an error where the pool is used (fin modal, fin dynamic
+    # in water), not in fin swim or fin static, which have none.
+    wide = parse_case("model: 3d\nfin:\n  planform: {outline: [[0, -1], [0, 1], [1, 1], [1, -1]]}\n  layers:\n"
+                      "    - {length: 1}\npool: {width: 1.5}\n")
+    with pytest.raises(ConfigError) as e:
+        check_pool(wide)
+    assert e.value.key == "pool.width" and "narrower than the planform" in e.value.message

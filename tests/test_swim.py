@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from fincli import swim
-from fincli.config import ConfigError, parse_case, with_values
+from fincli.config import ConfigError, parse_case, pivot_warning, with_values
 from fincli.flow import reference as ref
 from fincli.flow.sheet import Sheet
 from fincli.flow.stream2d import Pose, Stream, Structure
@@ -347,3 +347,25 @@ def test_the_resonance_shows_in_the_thrust(seed_a3):
     i = int(np.argmax(T))
     assert 0 < i < len(fs) - 1, T
     assert fs[i] == pytest.approx(f_wet, rel=0.15) and T[i] > 10 * T[0], (fs, T, f_wet)
+
+
+def test_the_ankle_given_relative_to_the_fin():
+    """fin.pivot as {along: f} (a fraction of the length behind the root, on the mid-line) or
+    {from_root: [dx, dy]} needs no pool coordinates; a point given in the pool's coordinates that
+    lies far from the fin (the swim case's [c/3, d/2] put the ankle 2.1 m upstream) is one line
+    naming the key and the remedy (a warning: the run goes on)."""
+    base = parse_case(STIFF, "<stiff>")
+    x0, y0 = base.fin.root
+    mid = y0 + base.fin.height / 2
+    a = with_values(base, {"fin.pivot": {"along": 0.33}})
+    assert a.fin.pivot == pytest.approx((x0 + 0.33 * 0.8, mid))
+    b = with_values(base, {"fin.pivot": {"from_root": [0.1, 0.002]}})
+    assert b.fin.pivot == pytest.approx((x0 + 0.1, mid + 0.002))
+    assert pivot_warning(a) is None and pivot_warning(b) is None
+    far = with_values(base, {"fin.pivot": [0.8 / 3, base.fin.height / 2]})
+    w = pivot_warning(far)
+    assert w and "fin.pivot" in w and "along" in w, w
+    # just over a length behind the tip warns, just under does not
+    assert pivot_warning(with_values(base, {"fin.pivot": {"from_root": [1.61, 0.0]}})) is not None
+    assert pivot_warning(with_values(base, {"fin.pivot": {"from_root": [1.59, 0.0]}})) is None
+    assert pivot_warning(with_values(base, {"fin.pivot": {"from_root": [0.4, -0.81]}})) is not None
