@@ -194,12 +194,14 @@ def mesh(config: Path = typer.Argument(..., help="YAML case file."), mesh_dir: s
 
 
 def format_modal_table(results: dict) -> str:
-    """The frequency table: one column block per medium, fin or pool per water mode, and with a
-    mesh check the change of each frequency on the refined mesh."""
+    """The frequency table: one column block per medium, the same mode on a row (fin modes paired
+    by their shapes, `modal.pair_modes`; then the pool's modes, labelled p1, p2, ...), fin or
+    pool per water mode, and with a mesh check the change of each frequency on the refined mesh."""
     import numpy as np
 
+    from .modal import pair_modes
+
     media = list(results)
-    k = max(len(r.omega2) for r in results.values())
     head = f"{'mode':>4}"
     damped = "water" in results and results["water"].damping_ratio is not None
     checked = any(r.mesh_change is not None for r in results.values())
@@ -209,26 +211,35 @@ def format_modal_table(results: dict) -> str:
         if m == "water" and damped:
             head += f"  {'damping':>9}"
     lines = [head]
-    for i in range(k):
-        row = f"{i + 1:>4}"
+    count = {"fin": 0, "pool": 0}
+    wet_dry = None
+    for kind, row in pair_modes(results):
+        count[kind] += 1
+        line = f"{('' if kind == 'fin' else 'p') + str(count[kind]):>4}"
         for m in media:
             r = results[m]
-            row += f"  {r.frequency[i]:>24.4f}"
+            i = row.get(m)
+            if i is None:
+                line += f"  {'-':>24}" + (f"  {'':>9}" if checked else "")
+                line += f"  {'':>9}  {'':<4}" if m == "water" else ""
+                line += f"  {'':>9}" if m == "water" and damped else ""
+                continue
+            line += f"  {r.frequency[i]:>24.4f}"
             if checked:
-                row += f"  {100 * r.mesh_change[i]:>+8.3f}%" if r.mesh_change is not None else f"  {'':>9}"
+                line += f"  {100 * r.mesh_change[i]:>+8.3f}%" if r.mesh_change is not None else f"  {'':>9}"
             if m == "water":
                 share = r.fin_energy_fraction[i]
-                row += f"  {share:>9.4f}  {'fin' if share > 0.5 else 'pool':<4}"
+                line += f"  {share:>9.4f}  {'fin' if share > 0.5 else 'pool':<4}"
                 if damped:
                     z = r.damping_ratio[i]
-                    row += f"  {z:>9.2e}" if z < 1 - 1e-9 else f"  {'overdamp.':>9}"
-        lines.append(row)
-    if "vacuum" in results and "water" in results:
-        fin_modes = [i for i, s in enumerate(results["water"].fin_energy_fraction) if s > 0.5]
-        if fin_modes:
-            f1w = results["water"].frequency[fin_modes[0]]
-            f1v = results["vacuum"].frequency[0]
-            lines.append(f"wet/dry ratio of f1: {f1w / f1v:.4f} ({f1w:.4f} Hz in water, {f1v:.4f} Hz in vacuum)")
+                    line += f"  {z:>9.2e}" if z < 1 - 1e-9 else f"  {'overdamp.':>9}"
+        lines.append(line.rstrip())
+        if wet_dry is None and kind == "fin" and "vacuum" in row and "water" in row:
+            wet_dry = (results["water"].frequency[row["water"]], results["vacuum"].frequency[row["vacuum"]],
+                       row["vacuum"] + 1)
+    if wet_dry:
+        f1w, f1v, n = wet_dry
+        lines.append(f"wet/dry ratio of f{n}: {f1w / f1v:.4f} ({f1w:.4f} Hz in water, {f1v:.4f} Hz in vacuum)")
     if checked:
         r = next(r for r in results.values() if r.mesh_check)
         worst = max(float(np.nanmax(np.abs(r.mesh_change[r.fin_energy_fraction > 0.5]), initial=0.0))

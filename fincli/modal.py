@@ -428,6 +428,41 @@ def mesh_change(base: ModalResult, fine: ModalResult) -> np.ndarray:
     return out
 
 
+PAIRING_ORDER = ("vacuum", "water-incompressible", "water")
+MIN_MAC = 0.5   # two shapes with a smaller modal assurance criterion are not the same mode
+
+
+def pair_modes(results: dict) -> list:
+    """The rows of a table of several media's modes, the same mode on a row: each medium's fin
+    modes (fin energy share > 0.5) matched to the first medium's (in PAIRING_ORDER) by their
+    displacement shapes (the assignment of largest total MAC, a pair kept when its MAC exceeds
+    MIN_MAC), then the fin modes left unmatched, then the pool modes. Each row is (kind, {medium:
+    index}), kind "fin" or "pool"."""
+    from scipy.optimize import linear_sum_assignment
+
+    media = list(results)
+    fin = {m: list(np.flatnonzero(r.fin_energy_fraction > 0.5)) for m, r in results.items()}
+    ref = next(m for m in PAIRING_ORDER + tuple(media) if m in results)
+    rows = [("fin", {ref: i}) for i in fin[ref]]
+    left = []
+    for m in media:
+        if m == ref:
+            continue
+        a, b = results[ref].u[:, fin[ref]], results[m].u[:, fin[m]]
+        mac = (a.T @ b) ** 2 / np.outer(np.einsum("ij,ij->j", a, a), np.einsum("ij,ij->j", b, b))
+        ia, ib = linear_sum_assignment(-mac)
+        taken = set()
+        for i, j in zip(ia, ib):
+            if mac[i, j] > MIN_MAC:
+                rows[i][1][m] = fin[m][j]
+                taken.add(fin[m][j])
+        left += [(results[m].frequency[j], m, j) for j in fin[m] if j not in taken]
+    rows += [("fin", {m: j}) for _, m, j in sorted(left)]
+    for m, r in results.items():
+        rows += [("pool", {m: j}) for j in np.flatnonzero(r.fin_energy_fraction <= 0.5)]
+    return rows
+
+
 SOLVERS = {"vacuum": solve_vacuum, "water": solve_water, "water-incompressible": solve_incompressible}
 
 

@@ -266,3 +266,29 @@ def test_direct_constants_and_halpin_tsai_run_end_to_end():
     ratio = np.sqrt((D_ht[0, 0] - D_ht[0, 1] ** 2 / D_ht[1, 1]) / (D_rom[0, 0] - D_rom[0, 1] ** 2 / D_rom[1, 1]))
     assert ht.E2 > rom.E2
     np.testing.assert_allclose(f_ht[0] / f_mm[0], ratio, rtol=2e-3)
+
+
+def test_the_media_table_pairs_modes_by_shape():
+    """fin modal --medium all puts the same mode on a row: the water's pool mode (a small fin share)
+    gets a row of its own instead of shifting the fin modes beside the vacuum's, and two modes that
+    swap places in water (a torsion below a bending, as added mass can make them) are paired by
+    shape, not by rank."""
+    from fincli.cli import format_modal_table
+
+    rng = np.random.default_rng(1)
+    shapes = np.linalg.qr(rng.standard_normal((40, 4)))[0]
+
+    def result(medium, cols, f, share):
+        u = shapes[:, cols] + 1e-3 * rng.standard_normal((40, len(cols)))
+        w2 = (2 * np.pi * np.asarray(f, float)) ** 2
+        return modal.ModalResult(medium, w2, u, None, np.asarray(share, float), np.zeros(len(cols)))
+
+    vac = result("vacuum", [0, 1, 2], [10.0, 20.0, 30.0], [1, 1, 1])
+    # in water: mode 3's shape below mode 2's, and a pool mode (shape 3, share 0.01) between them
+    wat = result("water", [0, 2, 3, 1], [3.0, 6.0, 7.0, 8.0], [1, 1, 0.01, 1])
+    rows = modal.pair_modes({"vacuum": vac, "water": wat})
+    assert rows == [("fin", {"vacuum": 0, "water": 0}), ("fin", {"vacuum": 1, "water": 3}),
+                    ("fin", {"vacuum": 2, "water": 1}), ("pool", {"water": 2})]
+    table = format_modal_table({"vacuum": vac, "water": wat}).splitlines()
+    assert table[2].split()[:3] == ["2", "20.0000", "8.0000"], table
+    assert table[4].split()[:3] == ["p1", "-", "7.0000"], table
