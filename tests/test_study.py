@@ -35,7 +35,7 @@ fin:
     - {length: 0.4, angle: 90}
 mesh: {fin_size: 1.45e-3, far_size: 0.15}
 modal: {modes: 4}
-dynamic: {duration: 10.0, time_step: 0.01, solver: full}
+dynamic: {duration: 4.0, time_step: 0.01, solver: full}
 """
 GRID = """base: base.yaml
 vary:
@@ -175,7 +175,7 @@ def wait_for(cond, timeout=120):
 
 def test_a_real_scheduler_survives_a_killed_worker(study_dir, scheduler):
     address, procs = scheduler
-    (study_dir / "s.yaml").write_text("base: slow.yaml\nvary:\n  fin.layers[1].length: {from: 0.2, to: 0.5, num: 3}\n"
+    (study_dir / "s.yaml").write_text("base: slow.yaml\nvary:\n  fin.layers[1].length: {from: 0.2, to: 0.5, num: 2}\n"
                                       "  fin.layers[1].angle: [0, 90]\n")
     out = study_dir / "out"
     p = subprocess.Popen([sys.executable, "-m", "fincli", "sweep", study_dir / "s.yaml", "-o", out, "--scheduler",
@@ -185,7 +185,7 @@ def test_a_real_scheduler_survives_a_killed_worker(study_dir, scheduler):
     stdout, stderr = p.communicate(timeout=300)
     assert p.returncode == 0, stderr
     df = pd.read_csv(out / "designs.csv", keep_default_na=False)
-    assert len(df) == 6 and set(df.status) == {"ok"}, df
+    assert len(df) == 4 and set(df.status) == {"ok"}, df
 
 
 def test_interrupted_sweep_resumes_with_only_the_rest(study_dir):

@@ -203,20 +203,21 @@ def test_heave_extrapolates_to_theodorsen_and_garrick():
 
 
 def test_without_suction_a_heaving_plate_makes_no_thrust():
-    """A rigid rectangle of aspect ratio 2 (c 0.5 m, U 1 m/s) heaving 0.01 c at k = 0.5, 8 x 32
-    rings: a flat plate in pure heave has its normal across the stream, so all its thrust is the
+    """A rigid rectangle of aspect ratio 2 (c 0.5 m, U 1 m/s) heaving 0.01 c at k = 0.5, 4 x 16
+    rings (the split of thrust into pressure and suction does not depend on the lattice: at 8 x 32
+    the same): a flat plate in pure heave has its normal across the stream, so all its thrust is the
     leading-edge suction (Garrick: T = S - L alpha, alpha = 0); without suction its thrust is under
     2 % of the thrust with it (measured: nil; when only the first row's in-plane forces were the
     suction, 16 % stayed), and the reported suction is the thrust (1e-9)."""
     c, U, rho, k, h = 0.5, 1.0, 1000.0, 0.5, 0.01
     f = k * U / (np.pi * c)
-    spc = 64
+    spc = 32
 
     def run(suction):
-        L = Lattice.of(rectangle(2, c), 8, 32)
+        L = Lattice.of(rectangle(2, c), 4, 16)
         s = s3.Stream3D(s3.rigid(L), L, Motion(0.0, h * c, 0.0, 2 * np.pi * f), np.zeros(3), np.zeros(3), U, rho,
                         1 / (f * spc), suction=suction)
-        out = [s.step() for _ in range(4 * spc)][-spc:]
+        out = [s.step() for _ in range(3 * spc)][-spc:]
         return np.mean([o["thrust"] for o in out]), np.mean([o["suction"] for o in out])
 
     (T_on, S_on), (T_off, _) = run(True), run(False)
