@@ -402,8 +402,8 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
              cycles: Optional[int] = typer.Option(None, "--cycles", help="Kicks from rest (default: swim.cycles)."),
              steps_per_cycle: Optional[int] = typer.Option(None, "--steps-per-cycle", help="Time steps a kick."),
              wake: Optional[str] = typer.Option(None, "--wake", help="prescribed (convected by U) or free."),
-             check_steps: bool = typer.Option(False, "--check-steps", help="Also run at twice the steps a cycle "
-                                                                          "and store the change."),
+             check_steps: bool = typer.Option(False, "--check-steps", help="Also run at half and twice the "
+                                                                          "steps a cycle: the step's error by Richardson's extrapolation."),
              deflection: Optional[str] = DEFLECTION,
              output: Optional[Path] = OUTPUT, mesh_dir: str = MESH_DIR,
              fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE,
@@ -487,9 +487,12 @@ def format_swim_summary(name: str, a: dict, units: dict) -> str:
         lines.insert(-1, f"  large deflection: {a['newton_iterations']:.2f} Newton iterations a step (at most "
                          f"{a['newton_iterations_max']}); the reduced fin's tip within "
                          f"{100 * a['structure_error_estimate']:.2g} % of its peak of the full plies'")
-    if "steps_check_thrust" in a:
-        lines.append(f"  at twice the steps: thrust {100 * a['steps_check_thrust']:+.3f} %, power "
-                     f"{100 * a['steps_check_power']:+.3f} %, efficiency {100 * a['steps_check_efficiency']:+.3f} %")
+    if "steps_error_thrust" in a:
+        order = lambda k: "" if not math.isfinite(a[f"steps_order_{k}"]) else f" (order {a[f'steps_order_{k}']:.2g})"  # noqa: E731
+        lines.append(f"  step error (Richardson, {a['steps_per_cycle'] // 2}/{a['steps_per_cycle']}/"
+                     f"{2 * a['steps_per_cycle']} steps): thrust {100 * a['steps_error_thrust']:+.3f} %"
+                     f"{order('thrust')}, power {100 * a['steps_error_power']:+.3f} %{order('power')}, efficiency "
+                     f"{100 * a['steps_error_efficiency']:+.3f} %")
     return "\n".join(lines)
 
 

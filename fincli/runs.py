@@ -258,11 +258,14 @@ def run_swim(case: Case, output: str | Path, mesh_dir: str | Path = "meshes", sp
     out, attrs, tm = swim.run(prep.system, speed, cycles, steps, progress, status)
     prep.timings.update({f"swim {k}": v for k, v in tm.items()})
     if check_steps:
-        say(f"checking the time step: {2 * attrs['steps_per_cycle']} steps a cycle")
-        fine = swim.run(prep.system, speed, attrs["cycles"], 2 * attrs["steps_per_cycle"])[1]
-        attrs["steps_check_thrust"] = fine["mean_thrust"] / attrs["mean_thrust"] - 1
-        attrs["steps_check_power"] = fine["mean_power"] / attrs["mean_power"] - 1
-        attrs["steps_check_efficiency"] = fine["efficiency"] / attrs["efficiency"] - 1
+        n = attrs["steps_per_cycle"]
+        say(f"checking the time step: {n // 2} and {2 * n} steps a cycle")
+        coarse = swim.run(prep.system, speed, attrs["cycles"], n // 2)[1]
+        fine = swim.run(prep.system, speed, attrs["cycles"], 2 * n)[1]
+        attrs.update(swim.step_error(coarse, attrs, fine, U))
+        if not attrs["steps_order_observed"]:
+            warn(f"the step's error shows no order over {n // 2}, {n} and {2 * n} steps a cycle (the changes do "
+                 "not shrink): its estimate assumes first order; set swim.steps_per_cycle higher")
     if case.swim.cycles is None and cycles is None and attrs["cycle_change"] >= swim.CYCLE_TOLERANCE:
         warn(f"the last two of {attrs['cycles']} cycles still differ by {attrs['cycle_change']:.1e} in mean thrust "
              "or power; set swim.cycles higher")

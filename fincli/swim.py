@@ -569,6 +569,38 @@ def cycle_error(means: list) -> float:
     return max(max(out), _change(means[-2], means[-1]))
 
 
+def step_error(coarse: dict, base: dict, fine: dict, speed: float) -> dict:
+    """The step error of a swim (`base`) by Richardson's extrapolation over runs at half and at
+    twice its steps a cycle: for thrust and power the observed order p = log2(d1 / d2) of the
+    changes d1 (half -> base) and d2 (base -> twice), the converged value m = fine + d2 / (2^p - 1)
+    and the base's relative error m / base - 1; the efficiency's from the converged thrust and
+    power. Where the changes do not shrink by more than 1.25 a doubling, or change sign, no order
+    is observed: the order is NaN and the error the change d2 scaled as for first order (2 d2),
+    flagged `steps_order_observed` False. Returns the attributes steps_order_*, steps_error_*
+    and steps_check_* (the change at twice the steps, as before)."""
+    out, limit, observed = {}, {}, True
+    for key in ("thrust", "power"):
+        k = f"mean_{key}"
+        d1, d2 = base[k] - coarse[k], fine[k] - base[k]
+        r = d1 / d2 if d2 != 0 else math.inf
+        if d1 == 0 or d2 == 0:
+            p, m = math.inf, fine[k]
+        elif r > 1.25:
+            p = math.log2(r)
+            m = fine[k] + d2 / (r - 1)
+        else:
+            p, m, observed = math.nan, fine[k] + d2, False
+        limit[key] = m
+        out[f"steps_order_{key}"] = p
+        out[f"steps_error_{key}"] = m / base[k] - 1
+        out[f"steps_check_{key}"] = fine[k] / base[k] - 1
+    eff = propulsive_efficiency(limit["thrust"], limit["power"], speed)
+    out["steps_error_efficiency"] = eff / base["efficiency"] - 1
+    out["steps_check_efficiency"] = fine["efficiency"] / base["efficiency"] - 1
+    out["steps_order_observed"] = observed
+    return out
+
+
 def _change(a, b) -> float:
     """The larger relative change of mean thrust and of mean power from cycle a to cycle b (the
     thrust's measured against the power's scale, P / U, where it is near zero)."""

@@ -198,11 +198,13 @@ def test_slow_stream_added_mass(stiff):
 
 def test_convergence_in_steps_and_panels():
     """The seed fin A-3L (flexible), kicked with the paper's amplitudes and frequency feathered
-    along its path (phase -90 deg) at 1 m/s, four cycles: the mean thrust's distance to a run of
-    512 steps a cycle shrinks with every doubling from 32 steps (the observed order is 0.5 to 1:
-    the newest wake panel's near field at the trailing edge, bench/swim.py; 512 is 0.05 % from
-    1024 there), the default within 1 % of it in thrust and efficiency; the panels change them
-    by less than 1e-3 from 8 to 32 terms."""
+    along its path (phase -90 deg) at 1 m/s, four cycles, 32 to 512 steps a cycle: the mean
+    thrust and power converge at least at first order in the step (each doubling's change at
+    most 0.55 of the one before; with the newest wake element lagged in V_t and a near wake of
+    one panel, the order was 0.2 to 0.5); `step_error`'s Richardson estimate from 64, 128 and
+    256 steps is within a factor 2 of the 128-step run's distance to the converged values
+    (extrapolated from 256 and 512); the default is within 1 % of them in thrust and
+    efficiency; the panels change them by less than 1e-3 from 8 to 32 terms."""
     from fincli.config import load_case
 
     case = load_case(ROOT / "configs" / "A-3L.yaml", {"dynamic": {"kinematics": {"phase": -90}},
@@ -211,15 +213,28 @@ def test_convergence_in_steps_and_panels():
     s = assemble(case, build_mesh(case), water=False)
 
     def go(**kw):
-        a = swim.run(s, case=with_values(case, {f"swim.{k}": v for k, v in kw.items()}))[1]
-        return np.array([a["mean_thrust"], a["efficiency"]])
+        return swim.run(s, case=with_values(case, {f"swim.{k}": v for k, v in kw.items()}))[1]
 
-    best = go(steps_per_cycle=512)
-    err = [abs(go(steps_per_cycle=n)[0] / best[0] - 1) for n in (32, 64, 128, 256)]
-    assert all(a > b for a, b in zip(err, err[1:])), err
-    assert np.all(np.abs(go() / best - 1) < 0.01)
+    runs = {n: go(steps_per_cycle=n) for n in (32, 64, 128, 256, 512)}
+    for key in ("mean_thrust", "mean_power"):
+        v = [runs[n][key] for n in sorted(runs)]
+        d = np.diff(v)
+        assert np.all(np.abs(d[1:]) <= 0.55 * np.abs(d[:-1])), (key, d)
+    converged = {}
+    for key in ("mean_thrust", "mean_power"):
+        d1, d2 = runs[256][key] - runs[128][key], runs[512][key] - runs[256][key]
+        converged[key] = runs[512][key] + d2 / (d1 / d2 - 1)
+    est = swim.step_error(runs[64], runs[128], runs[256], 1.0)
+    assert est["steps_order_observed"]
+    for key in ("thrust", "power"):
+        true = converged[f"mean_{key}"] / runs[128][f"mean_{key}"] - 1
+        assert 0.5 < est[f"steps_error_{key}"] / true < 2.0, (key, est[f"steps_error_{key}"], true)
+    best = np.array([converged["mean_thrust"], converged["mean_thrust"] / converged["mean_power"]])
+    default = go()
+    assert np.all(np.abs(np.array([default["mean_thrust"], default["efficiency"]]) / best - 1) < 0.01)
     p8, p32 = go(panels=8), go(panels=32)
-    assert np.all(np.abs(p8 / p32 - 1) < 1e-3)
+    assert np.all(np.abs(np.array([p8["mean_thrust"], p8["efficiency"]]) / [p32["mean_thrust"], p32["efficiency"]]
+                         - 1) < 1e-3)
 
 
 def test_the_elastic_energy_of_a_cycle_balances():
@@ -274,14 +289,17 @@ def test_bad_swim_options_are_one_line(tmp_path):
 
 
 def test_swim_command_writes_the_swim_beside_the_modes(tmp_path):
-    """`fin swim` into a file that holds `fin modal`'s results: /swim with units on every dataset
-    and the wake, /modal kept; fin show and fin export know it."""
+    """`fin swim --check-steps` into a file that holds `fin modal`'s results: /swim with units on
+    every dataset and the wake, the step error by Richardson over half and twice the steps,
+    /modal kept; fin show and fin export know it."""
     cfg = ROOT / "configs" / "A-2L.yaml"
     out = tmp_path / "r.h5"
     coarse = ["--fin-size", 1.45e-3, "--far-size", 0.4, "--mesh-dir", tmp_path / "meshes"]
     assert fin("modal", cfg, "-o", out, *coarse).returncode == 0
-    r = fin("swim", cfg, "-o", out, *coarse, "--speed", 1.5, "--cycles", 3, "--steps-per-cycle", 48)
+    r = fin("swim", cfg, "-o", out, *coarse, "--speed", 1.5, "--cycles", 3, "--steps-per-cycle", 48,
+            "--check-steps")
     assert r.returncode == 0, r.stderr
+    assert "step error (Richardson, 24/48/96 steps): thrust" in r.stdout
     for words in ("mean thrust", "friction", "net thrust", "mean power", "efficiency", "Strouhal", "C_T, C_P",
                   "tip deflection"):
         assert words in r.stdout
@@ -301,6 +319,8 @@ def test_swim_command_writes_the_swim_beside_the_modes(tmp_path):
         # the two negatives (1.17) is no efficiency, and none is given.
         assert a["mean_thrust"] < 0 and a["mean_power"] < 0 and a["regime"] == "harvesting"
         assert np.isnan(a["efficiency"]) and np.isnan(a["net_efficiency"])
+        assert np.isfinite(a["steps_error_thrust"]) and np.isfinite(a["steps_check_power"])
+        assert np.isnan(a["steps_error_efficiency"])            # no efficiency to be in error
     assert "warning: the water drives the ankle: mean power -" in r.stderr
     assert "no propulsive efficiency (NaN)" in r.stderr
     assert "swim at 1.5 m/s" in fin("show", out).stdout

@@ -168,9 +168,8 @@ class CurvedStream:
         self.q, self.qd = [np.zeros(m)], [np.zeros(m)]
         self.circ = [np.zeros(len(self.sheet.theta_q))]
         self.a = np.zeros(self.sheet.n_terms)
-        delta = max(0.5 * self.U * self.dt, 1e-3 * self.sheet.c)
         te0 = self.world(self.geometry(self.q[-1], "te")[0], 0.0)[0]
-        self.wake = Wake(delta, trail=complex(te0[0], te0[1]))
+        self.wake = Wake.behind(te0, self.sheet.c, self.U, self.dt)
 
     # -- geometry
 

@@ -24,9 +24,10 @@ the fin's acceleration: the water's added mass, some 80 times the fin's own (mas
 rho_s h / (rho c) ~ 0.012). Lagged by a step it would make an explicit scheme unstable, so the
 three are one linear system in (q, a, Gamma_new) per step, with every time derivative (q', q''
 and dGamma/dt) by the same second-order backward difference (BDF2; backward Euler for the first
-step), so that the added mass and the fin's mass are integrated alike. V_t and the old wake's
-velocities are taken at the step's geometry before the new element is shed (they multiply the
-unknowns); the body's motion is exact.
+step), so that the added mass and the fin's mass are integrated alike. V_t multiplies the
+unknowns: it is taken with the old wake's velocities at the step's geometry and the new
+element's strength extrapolated from the last two steps; the new element's normal velocity is
+implicit, and the body's motion is exact.
 
 Forces on the fin: dp (n - w' tau) over the mid-line and the leading-edge suction S = pi rho c
 a0^2 / 4 along -tau; thrust T = -F_x, lift L = F_y (the swimming direction and across it), the
@@ -112,9 +113,8 @@ class Stream:
         m = self.structure.size
         self.q, self.qd = [np.zeros(m)], [np.zeros(m)]
         self.circ = [np.zeros(len(self.sheet.theta_q))]
-        delta = max(0.5 * self.U * self.dt, 1e-3 * self.sheet.c)
         te0 = self.points(np.array([self.sheet.c]), 0.0)[0]
-        self.wake = Wake(delta, trail=complex(te0[0], te0[1]))
+        self.wake = Wake.behind(te0, self.sheet.c, self.U, self.dt)
 
     # -- geometry
 
@@ -148,10 +148,19 @@ class Stream:
         stream = np.array([U, 0.0])
         rel_m = stream[None] + self.wake.velocity(Xm) - self.velocities(Xm, t)
         rel_q = stream[None] + self.wake.velocity(Xq) - self.velocities(Xq, t)
-        Vn_m, Vt_m, Vt_q = rel_m @ nrm, rel_m @ tau, rel_q @ tau
         te = self.points(np.array([sh.c]), t)[0]
-        edge = complex(te[0], te[1])
-        g_m = panel_velocity(Xm, np.array([edge]), np.array([self.wake.trail]), np.ones(1)) @ nrm
+        edge, trail = np.array([complex(te[0], te[1])]), np.array([self.wake.trail])
+        Vn_m = rel_m @ nrm
+        g_m = panel_velocity(Xm, edge, trail, np.ones(1)) @ nrm
+        # V_t multiplies the unknowns: the element to be shed enters it with its strength
+        # extrapolated from the last two (left out, its lag of a step near the edge made the
+        # step error of order 0.2 on a flexible fin); its normal velocity is implicit (g_m)
+        if len(self.wake):
+            last = self.wake.strength[-2:]
+            g_pred = np.array([2 * last[-1] - last[0] if len(last) == 2 else last[-1]])
+            rel_m = rel_m + panel_velocity(Xm, edge, trail, g_pred)
+            rel_q = rel_q + panel_velocity(Xq, edge, trail, g_pred)
+        Vt_m, Vt_q = rel_m @ tau, rel_q @ tau
 
         m, K = st.size, sh.n_terms
         bq, rq = self._bdf(self.q)
@@ -181,7 +190,7 @@ class Stream:
         dp = rho * (Vt_q * (sh.gamma_q @ a) + bg * circ + rg)
         self.q, self.qd, self.circ = (self.q + [q])[-2:], (self.qd + [qd])[-2:], (self.circ + [circ])[-2:]
         self.a = a
-        self.wake.shed(edge, g_new)
+        self.wake.shed(complex(edge[0]), g_new)
         self.n += 1
         return self._loads(t, q, qd, a, dp, Xq, O, tau, nrm)
 

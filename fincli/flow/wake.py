@@ -3,12 +3,15 @@
 Each step sheds one element: the vorticity that left the trailing edge during the step, of
 circulation Gamma_new (Kelvin: the bound and the shed circulation add up to zero), lying on
 the segment from the trailing edge now to where the edge's vorticity of the step before has
-gone. The newest element is a straight vortex panel of uniform strength: it ends at the edge,
+gone. The elements of the near wake, those shed within NEAR_WAKE chords' travel of the stream
+behind the edge, are straight vortex panels of uniform strength: the newest ends at the edge,
 where the wake's vorticity joins the sheet's, and a point vortex there, half a step behind the
 edge, puts a near-singular downwash on the edge that the sheet's series cannot represent (a
 first version with points only was 1-5 % off Theodorsen's lift and 0.5 %-off at best, for a
-position chosen to suit). Older elements act as point vortices at their centres with a smoothed
-kernel. Elements move with the stream (`prescribed`) or with the stream and the velocity the
+position chosen to suit). With only the newest as a panel, the points a step or two behind the
+edge still gave the fin's loads a step error of order below one (A-5L: 0.2 to 0.4); with a
+near wake of a fifth of a chord, of order 1.3. Older elements act as point vortices at their
+centres with a smoothed kernel. Elements move with the stream (`prescribed`) or with the stream and the velocity the
 sheet and the wake induce at them (`free`, first-order Euler).
 
 Panel velocity (clockwise circulation Gamma over the segment z1 -> z2 of length l, direction
@@ -22,6 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .sheet import induced
+
+NEAR_WAKE = 0.2          # the near wake of panels, in chords of the stream's travel behind the edge
 
 
 def panel_velocity(points: np.ndarray, z1: np.ndarray, z2: np.ndarray, strengths: np.ndarray) -> np.ndarray:
@@ -45,9 +50,18 @@ class Wake:
 
     delta: float                                   # the point vortices' smoothing radius [m]
     trail: complex = 0j                            # where the edge's vorticity of the last step is now
+    panels: int = 1                                # the newest elements taken as panels (the near wake)
     z1: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
     z2: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
     strength: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @classmethod
+    def behind(cls, edge: np.ndarray, chord: float, U: float, dt: float) -> "Wake":
+        """The empty wake of a fin of `chord` [m] whose trailing edge is at `edge` (2,) in a
+        stream U with step dt: smoothing radius half a step's travel (at least 1e-3 chord), the
+        near wake NEAR_WAKE chords long."""
+        return cls(max(0.5 * U * dt, 1e-3 * chord), trail=complex(edge[0], edge[1]),
+                   panels=max(1, int(np.ceil(NEAR_WAKE * chord / (U * dt)))))
 
     def __len__(self) -> int:
         return len(self.strength)
@@ -62,13 +76,14 @@ class Wake:
         return np.stack([z.real, z.imag], axis=1)
 
     def velocity(self, points: np.ndarray) -> np.ndarray:
-        """The wake's velocity at points (n, 2): the newest element as a panel, the others as
-        smoothed point vortices."""
+        """The wake's velocity at points (n, 2): the near wake (the newest `panels` elements) as
+        panels, the others as smoothed point vortices."""
         if not len(self):
             return np.zeros_like(points)
-        v = panel_velocity(points, self.z1[-1:], self.z2[-1:], self.strength[-1:])
-        if len(self) > 1:
-            v += induced(points, self.centres[:-1], self.strength[:-1], self.delta)
+        k = min(len(self), self.panels)
+        v = panel_velocity(points, self.z1[-k:], self.z2[-k:], self.strength[-k:])
+        if len(self) > k:
+            v += induced(points, self.centres[:-k], self.strength[:-k], self.delta)
         return v
 
     def shed(self, edge: complex, strength: float) -> None:
