@@ -356,11 +356,13 @@ def test_the_resonance_shows_in_the_thrust(seed_a3):
     """A small heave (1 cm) of A-3L at 0.25 m/s, kick frequency swept through its first wet
     frequency: thrust per heave squared peaks inside the sweep, within 15 % of the fin's wet
     frequency in that stream (`swim.release`), where it is ten times its value at the sweep's
-    start."""
+    start. Six cycles of 64 steps (the thrusts within 2 % of the auto steps' and cycles', which
+    take six times as long)."""
     case, s = seed_a3
     f_wet, _ = swim.release(s, 0.25, guess=0.8)
     base = with_values(case, {"dynamic.kinematics.heave_amplitude": 0.01, "dynamic.kinematics.pitch_amplitude": 0.0,
-                              "dynamic.kinematics.phase": 0.0, "swim.speed": 0.25})
+                              "dynamic.kinematics.phase": 0.0, "swim.speed": 0.25, "swim.cycles": 6,
+                              "swim.steps_per_cycle": 64})
     fs = np.array([0.5, 0.65, 0.8, 0.95, 1.1]) * f_wet / 0.8
     T = np.array([swim.run(s, case=with_values(base, {"dynamic.kinematics.frequency": float(f)}))[1]["mean_thrust"]
                   for f in fs])
