@@ -29,6 +29,7 @@ dynamic:
   scheme: newmark
   start: quasi-static
   save_every: 10
+swimmer: swimmer.yaml                # the swimmer behind the fin (fin swim --self-propelled)
 swim:                          # fin swim: the fin in a stream (README, "Swimming")
   speed: 1.0                   # m/s
   # The paper's kick with the pitch lagging the heave: the fin then follows its path (at 1 m/s

@@ -402,6 +402,11 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
              cycles: Optional[int] = typer.Option(None, "--cycles", help="Kicks from rest (default: swim.cycles)."),
              steps_per_cycle: Optional[int] = typer.Option(None, "--steps-per-cycle", help="Time steps a kick."),
              wake: Optional[str] = typer.Option(None, "--wake", help="prescribed (convected by U) or free."),
+             self_propelled: bool = typer.Option(False, "--self-propelled", help="The speed where the fin's net "
+                                                 "thrust carries the body's drag (swimmer.drag), instead of --speed."),
+             power: Optional[float] = typer.Option(None, "--power", help="With --self-propelled (or speed: "
+                                                   "self-propelled): the ankle's mean power [W], the kick's "
+                                                   "frequency scaled to it."),
              check_steps: bool = typer.Option(False, "--check-steps", help="Also run at half and twice the "
                                                                           "steps a cycle: the step's error by Richardson's extrapolation."),
              deflection: Optional[str] = DEFLECTION,
@@ -415,13 +420,16 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
         from .runs import run_swim
 
         case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size}, fin={"deflection": deflection},
-                                        swim={"speed": speed, "cycles": cycles, "steps_per_cycle": steps_per_cycle,
-                                              "wake": wake}))
+                                        swim={"speed": "self-propelled" if self_propelled else speed,
+                                              "cycles": cycles, "steps_per_cycle": steps_per_cycle, "wake": wake,
+                                              "power": power}))
         from .swim import kick, regime_line
 
         out = output or case.output_path
         k = kick(case)
-        typer.echo(f"{case.name}: {len(case.fin.layers)} plies, swimming at {case.swim.speed:g} m/s, kick "
+        pace = ("self-propelled" + (f" at an ankle power of {case.swim.power:g} W" if case.swim.power else "")
+                if case.swim.self_propelled else f"swimming at {case.swim.speed:g} m/s")
+        typer.echo(f"{case.name}: {len(case.fin.layers)} plies, {pace}, kick "
                    f"{k.frequency:g} Hz (heave {k.heave_amplitude:g} m, pitch {k.pitch_amplitude:g} deg, phase "
                    f"{k.phase:g} deg), wake {case.swim.wake}, {case.fin.deflection} deflection", err=True)
 
@@ -470,7 +478,7 @@ def format_swim_summary(name: str, a: dict, units: dict) -> str:
              + ("" if a["leading_edge_suction"] else ", not counted") + ")",
              f"  friction        {a['friction']:>11.4g} {F}   (C_f {a['friction_coefficient']:.4g}, {a['friction_model']})",
              f"  net thrust      {a['net_thrust']:>11.4g} {F}",
-             f"  mean power      {a['mean_power']:>11.4g} {P}",
+             f"  mean power      {a.get('mean_power_per_metre', a['mean_power']):>11.4g} {P}",
              f"  efficiency      {a['efficiency']:>11.4f}   (net {a['net_efficiency']:.4f})",
              f"  Strouhal        {a['strouhal']:>11.4f}   (tip excursion {a['tip_excursion']:.3g} m peak to peak)",
              f"  reduced freq.   {a['reduced_frequency']:>11.4f}",
@@ -487,6 +495,19 @@ def format_swim_summary(name: str, a: dict, units: dict) -> str:
         lines.insert(-1, f"  large deflection: {a['newton_iterations']:.2f} Newton iterations a step (at most "
                          f"{a['newton_iterations_max']}); the reduced fin's tip within "
                          f"{100 * a['structure_error_estimate']:.2g} % of its peak of the full plies'")
+    if a.get("self_propelled"):
+        per = (f"; the strip's per-metre forces and power times fin_width {a['fin_width']:g} m" if "fin_width" in a
+               else "")
+        kg = a["cost_of_transport_per_kg"]
+        lines += [f"  self-propelled  {a['speed']:>11.4g} m/s   (the fin's net thrust {a['fin_net_thrust']:.4g} N against "
+                  f"the body's drag {a['body_drag']:.4g} N: residual {a['balance_residual']:+.1e}, {a['trials']} "
+                  f"swims{per})",
+                  f"  kick            {a['frequency']:>11.4g} Hz    ({a['distance_per_kick']:.3g} m a kick), the ankle's "
+                  f"mean power {a['mean_power']:.4g} W" + (f" (asked {a['target_power']:g} W)" if "target_power" in a
+                                                           else ""),
+                  f"  cost            {a['cost_of_transport']:>11.4g} J/m" + ("" if not math.isfinite(kg) else
+                                                                          f"   ({kg:.3g} J/(kg m))")
+                  + f"; Froude efficiency {a['froude_efficiency']:.4f}"]
     if "steps_error_thrust" in a:
         order = lambda k: "" if not math.isfinite(a[f"steps_order_{k}"]) else f" (order {a[f'steps_order_{k}']:.2g})"  # noqa: E731
         lines.append(f"  step error (Richardson, {a['steps_per_cycle'] // 2}/{a['steps_per_cycle']}/"

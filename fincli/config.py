@@ -83,7 +83,10 @@ DEFAULTS: dict[str, Any] = {
              "leading_edge_suction": True, "friction": "ittc-1957", "panels": "auto", "basis": 2,
              "wake_length": 40.0,
              # null: as dynamic.kinematics (the kick the pool's dynamics use)
-             "kinematics": {"pitch_amplitude": None, "heave_amplitude": None, "phase": None, "frequency": None}},
+             "kinematics": {"pitch_amplitude": None, "heave_amplitude": None, "phase": None, "frequency": None},
+             "power": None},
+    # the swimmer behind the fin (fin swim with speed: self-propelled; configs/swimmer.yaml)
+    "swimmer": {"drag": None, "mass": None, "fin_width": None},
     "output": "results/{name}.h5",
 }
 
@@ -221,6 +224,49 @@ class Swim:
     basis: int = 2                     # Krylov blocks of the fin's reduced basis
     kinematics: "Kinematics | None" = None   # the kick in the stream (None: dynamic.kinematics)
     wake_length: float = 40.0          # 3D: the wake kept behind the plate, in chords of travel
+    self_propelled: bool = False       # speed: self-propelled: the speed where net thrust = the body's drag
+    power: float | None = None         # W: self-propelled at this ankle power (the kick's frequency scaled)
+
+
+@dataclass(frozen=True)
+class Swimmer:
+    """The swimmer a fin propels (`fin swim` with speed: self-propelled): the body's passive drag,
+    the fin excluded, as D = coefficient U^2 or a measured table, its mass and, for the 2D strip,
+    the width that makes its per-metre forces the fin's."""
+
+    drag_coefficient: float | None = None   # N s^2/m^2
+    drag_table: tuple | None = None          # ((U [m/s], D [N]), ...), U increasing
+    mass: float | None = None                # kg
+    fin_width: float | None = None           # m (2D)
+
+    TABLE_REACH = 1.5                        # a table's drag is extrapolated up to this times its top speed
+
+    @property
+    def has_drag(self) -> bool:
+        return self.drag_coefficient is not None or self.drag_table is not None
+
+    @property
+    def top_speed(self) -> float:
+        """The fastest speed the drag is known at [m/s] (inf for a coefficient)."""
+        return math.inf if self.drag_table is None else self.TABLE_REACH * self.drag_table[-1][0]
+
+    def drag(self, U: float) -> float:
+        """The body's drag [N] at speed U [m/s]: coefficient U^2, or the table interpolated
+        monotonically (PCHIP), as D ~ U^2 through its first point below it and through its last up
+        to TABLE_REACH times its top speed; ValueError beyond."""
+        if self.drag_coefficient is not None:
+            return self.drag_coefficient * U * U
+        t = np.asarray(self.drag_table, float)
+        if U > self.top_speed:
+            raise ValueError(f"{U:g} m/s is beyond the drag table's reach ({self.top_speed:g} m/s, "
+                             f"{self.TABLE_REACH:g} times its top speed)")
+        if U <= t[0, 0]:
+            return float(t[0, 1] * (U / t[0, 0]) ** 2)
+        if U >= t[-1, 0]:
+            return float(t[-1, 1] * (U / t[-1, 0]) ** 2)
+        from scipy.interpolate import PchipInterpolator
+
+        return float(PchipInterpolator(t[:, 0], t[:, 1])(U))
 
 
 WAKES = ("prescribed", "free")
@@ -249,6 +295,7 @@ class Case:
     mesh_check: MeshCheck = MeshCheck()
     swim: Swim = Swim()
     water_viscosity: float = 1.0e-6    # kinematic [m^2/s]
+    swimmer: Swimmer = Swimmer()
 
     @property
     def output_path(self) -> Path:
@@ -363,7 +410,25 @@ def deep_merge(base: dict, over: dict) -> dict:
     return out
 
 
+def _include_swimmer(data: dict, path: Path | None, source: str) -> dict:
+    """`swimmer: FILE` (relative to this file): the `swimmer` mapping of that file
+    (configs/swimmer.yaml)."""
+    name = data.get("swimmer")
+    if not isinstance(name, str):
+        return data
+    if not name:
+        raise ConfigError(source, "swimmer", "expected a mapping or a file name relative to this file")
+    spath = ((path.parent if path is not None else Path.cwd()) / name).resolve()
+    if not spath.exists():
+        raise ConfigError(source, "swimmer", f"file '{name}' not found (looked for {spath})")
+    sdata = _read_yaml(spath, str(spath))
+    if not isinstance(sdata.get("swimmer"), dict):
+        raise ConfigError(str(spath), "swimmer", "expected a mapping swimmer: {drag: ..., mass: ...} in this file")
+    return {**data, "swimmer": sdata["swimmer"]}
+
+
 def _resolve_extends(data: dict, path: Path | None, source: str, chain: tuple = ()) -> dict:
+    data = _include_swimmer(data, path, source)
     parent = data.get("extends")
     if parent is None:
         return data
@@ -593,6 +658,49 @@ def _pivot(ck: _Checker, value, root_mid: tuple, length: float) -> tuple:
     return root_mid if p is None else p
 
 
+SELF_PROPELLED_START = 1.0     # m/s: where the search for a self-propelled speed starts
+
+
+def _swimmer(ck: _Checker, value: dict, model: str, self_propelled: bool) -> Swimmer:
+    """swimmer: {drag: {coefficient: K} | {table: [[U, D], ...]}, mass, fin_width}."""
+    drag = value["drag"]
+    coefficient = table = None
+    if drag is not None:
+        ck.keys(drag, ["coefficient", "table"], "swimmer.drag")
+        if len(drag) != 1:
+            ck.fail("swimmer.drag", "give one of coefficient: K (D = K U^2, N s^2/m^2) or table: [[U, D], ...]")
+        if "coefficient" in drag:
+            coefficient = ck.number(drag["coefficient"], "swimmer.drag.coefficient", positive=True)
+        else:
+            t = drag["table"]
+            key = "swimmer.drag.table"
+            if not isinstance(t, (list, tuple)) or len(t) < 2:
+                ck.fail(key, "expected two or more rows [U, D] (m/s, N)")
+            rows = []
+            for i, row in enumerate(t):
+                if not isinstance(row, (list, tuple)) or len(row) != 2:
+                    ck.fail(f"{key}[{i}]", "expected a row [U, D] (m/s, N)")
+                rows.append((ck.number(row[0], f"{key}[{i}][0]", positive=True),
+                             ck.number(row[1], f"{key}[{i}][1]", positive=True)))
+            for i in range(1, len(rows)):
+                if not rows[i][0] > rows[i - 1][0]:
+                    ck.fail(f"{key}[{i}][0]", f"the speeds must increase ({rows[i][0]:g} after {rows[i - 1][0]:g} m/s)")
+                if not rows[i][1] >= rows[i - 1][1]:
+                    ck.fail(f"{key}[{i}][1]", f"the drag must not fall as the speed rises ({rows[i][1]:g} N after "
+                                              f"{rows[i - 1][1]:g} N)")
+            table = tuple(rows)
+    mass = None if value["mass"] is None else ck.number(value["mass"], "swimmer.mass", positive=True)
+    width = None if value["fin_width"] is None else ck.number(value["fin_width"], "swimmer.fin_width", positive=True)
+    if self_propelled:
+        if drag is None:
+            ck.fail("swimmer.drag", "required with swim.speed: self-propelled: the body's drag, {coefficient: K} "
+                                    "(D = K U^2) or {table: [[U, D], ...]} (configs/swimmer.yaml)")
+        if model == "2d" and width is None:
+            ck.fail("swimmer.fin_width", "required in 2D with swim.speed: self-propelled: the width [m] that makes "
+                                         "the strip's per-metre forces the fin's")
+    return Swimmer(coefficient, table, mass, width)
+
+
 def pivot_warning(case: "Case") -> str | None:
     """A line when the ankle lies farther from the fin (its mid-line, root to tip) than the fin's
     length: most often a point meant relative to the fin but read in the pool's coordinates."""
@@ -814,16 +922,26 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
         return int(v)
 
     if sw["speed"] is None:
-        ck.fail("swim.speed", "required: the swimming speed U [m/s], above 0")
+        ck.fail("swim.speed", "required: the swimming speed U [m/s], above 0, or self-propelled")
+    self_propelled = sw["speed"] == "self-propelled"
+    if isinstance(sw["speed"], str) and not self_propelled:
+        ck.fail("swim.speed", f"expected a speed [m/s] or self-propelled, got {sw['speed']!r}")
+    swimmer = _swimmer(ck, cfg["swimmer"], model, self_propelled)
+    power = None
+    if sw["power"] is not None:
+        power = ck.number(sw["power"], "swim.power", positive=True)
+        if not self_propelled:
+            ck.fail("swim.power", "needs swim.speed: self-propelled (the speed an ankle power gives)")
     if not isinstance(sw["leading_edge_suction"], bool):
         ck.fail("swim.leading_edge_suction", f"expected true or false, got {_typename(sw['leading_edge_suction'])}")
     given = {k: v for k, v in sw["kinematics"].items() if v is not None}
     swim_kin = _kinematics(ck, {**d["kinematics"], **given}, "swim.kinematics") if given else None
-    swim = Swim(ck.number(sw["speed"], "swim.speed", positive=True), auto_int("cycles", 1, 1000),
+    speed = SELF_PROPELLED_START if self_propelled else ck.number(sw["speed"], "swim.speed", positive=True)
+    swim = Swim(speed, auto_int("cycles", 1, 1000),
                 auto_int("steps_per_cycle", 8, 100000), ck.choice(sw["wake"], "swim.wake", WAKES),
                 sw["leading_edge_suction"], ck.choice(sw["friction"], "swim.friction", FRICTIONS),
                 auto_int("panels", 2, 200), ck.integer(sw["basis"], "swim.basis", 1), swim_kin,
-                ck.number(sw["wake_length"], "swim.wake_length", positive=True))
+                ck.number(sw["wake_length"], "swim.wake_length", positive=True), self_propelled, power)
     output = cfg["output"]
     if not isinstance(output, str) or not output:
         ck.fail("output", "expected a file path such as results/{name}.h5")
@@ -837,6 +955,6 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
         fin=Fin(tuple(plies), (x0, y0), pivot, planform, ck.choice(f["deflection"], "fin.deflection", DEFLECTIONS)),
         materials=materials, section=section, water_density=rho0, sound_speed=c0, water_solver=water_solver,
         pool=Pool(L, H, bounds, W), mesh=MeshSizes(fin_size, far, grading, edge_refine, edge_slope, far_slope),
-        mesh_check=mesh_check, swim=swim, water_viscosity=nu,
+        mesh_check=mesh_check, swim=swim, water_viscosity=nu, swimmer=swimmer,
         modes=modes, media=media, dynamic=dyn, output=output, resolved=cfg, static=static,
     )

@@ -255,13 +255,25 @@ def run_swim(case: Case, output: str | Path, mesh_dir: str | Path = "meshes", sp
     spc = steps or swim.steps_per_cycle(case, U)
     n = spc * (cycles or case.swim.cycles or swim.MAX_CYCLES)
     _space(output, estimate_size(prep.system, steps=n, snapshots=0, old=output), warn)
-    out, attrs, tm = swim.run(prep.system, speed, cycles, steps, progress, status)
+    ran = case
+    if case.swim.self_propelled and speed is None:
+        from . import swimmer
+
+        if case.swim.power is not None:
+            say(f"finding the kick's frequency at an ankle power of {case.swim.power:g} W, self-propelled")
+            out, attrs, tm, _, ran = swimmer.at_power(prep.system, case, case.swim.power, cycles, steps, status)
+        else:
+            say("finding the self-propelled speed (the fin's net thrust = the body's drag)")
+            out, attrs, tm, _ = swimmer.cruise(prep.system, case, cycles, steps, status)
+        U = attrs["speed"]
+    else:
+        out, attrs, tm = swim.run(prep.system, speed, cycles, steps, progress, status)
     prep.timings.update({f"swim {k}": v for k, v in tm.items()})
     if check_steps:
         n = attrs["steps_per_cycle"]
         say(f"checking the time step: {n // 2} and {2 * n} steps a cycle")
-        coarse = swim.run(prep.system, speed, attrs["cycles"], n // 2)[1]
-        fine = swim.run(prep.system, speed, attrs["cycles"], 2 * n)[1]
+        coarse = swim.run(prep.system, U, attrs["cycles"], n // 2, case=ran)[1]
+        fine = swim.run(prep.system, U, attrs["cycles"], 2 * n, case=ran)[1]
         attrs.update(swim.step_error(coarse, attrs, fine, U))
         if not attrs["steps_order_observed"]:
             warn(f"the step's error shows no order over {n // 2}, {n} and {2 * n} steps a cycle (the changes do "

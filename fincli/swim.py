@@ -83,6 +83,21 @@ def krylov_basis(sys_: System, loads: np.ndarray, blocks: int) -> np.ndarray:
     return V.v.copy()
 
 
+def memo(sys_: System, key: tuple, build):
+    """build() once per model and key: the fin's reduced bases, which depend on the fin, the
+    panels and the blocks but not on the speed or the kick, serve every swim of a model (a
+    self-propelled swim's trials, a study's kicks)."""
+    cache = sys_.__dict__.setdefault("_swim_memo", {})
+    if key not in cache:
+        cache[key] = build()
+    return cache[key]
+
+
+def _damping(case) -> tuple:
+    d = case.dynamic
+    return d.damping_mass, d.damping_stiffness
+
+
 def reduced_structure(sys_: System, sheet: Sheet, blocks: int, case=None) -> tuple[Structure, np.ndarray]:
     """The fin's reduced model for the stream (Rayleigh damping of `case`'s dynamic section), and
     its basis V."""
@@ -119,7 +134,8 @@ class SheetFlow:
         self.c = case.fin.length
         self.area = self.c                                   # per metre of span
         self.sheet = Sheet.of(self.c, panels(case))
-        self.structure, self.V = reduced_structure(sys_, self.sheet, blocks, case)
+        self.structure, self.V = memo(sys_, ("sheet", self.sheet.n_terms, blocks, _damping(case)),
+                                      lambda: reduced_structure(sys_, self.sheet, blocks, case))
         x_le, y_le, _ = sys_.chord()
         self.stream = Stream(self.structure, self.sheet, Pose(motion, np.asarray(case.fin.pivot, float)),
                              np.array([x_le, y_le]), U, case.water_density, dt, sw.wake == "free",
@@ -157,7 +173,8 @@ class LatticeFlow:
         ns = 2 * int(math.ceil(nc * span / self.c))
         self.lattice = Lattice.of(outline, nc, ns)
         self.area = case.fin.planform.area                  # the friction's and coefficients' area
-        self.structure, self.V = lattice_structure(sys_, self.lattice, blocks, case)
+        self.structure, self.V = memo(sys_, ("lattice", nc, ns, blocks, _damping(case)),
+                                      lambda: lattice_structure(sys_, self.lattice, blocks, case))
         x_r, y_p, _ = sys_.chord()
         root = outline[np.abs(outline[:, 0]) < 1e-12, 1]
         pivot = np.array([case.fin.pivot[0], case.fin.pivot[1], 0.5 * (root.min() + root.max())])
@@ -213,7 +230,6 @@ class CurvedSheetFlow:
     series = SheetFlow.series
 
     def __init__(self, sys_: System, case, U: float, dt: float, motion: Motion, blocks: int, status=None):
-        from . import hyperreduced
         from .flow.curved import CurvedStream, large_structure
 
         sw = case.swim
@@ -224,12 +240,8 @@ class CurvedSheetFlow:
         Wq = sys_.normal_rows(self.sheet.s_q)[0]
         x = 2 * self.sheet.s_q / self.sheet.c - 1
         shapes = np.polynomial.legendre.legvander(x, LOAD_SHAPES - 1) * self.sheet.ds_q[:, None]
-        V1 = krylov_basis(sys_, np.hstack([sys_.fs_basis.T, Wq.T @ shapes]), blocks)
-        ix, iy = sys_.tip_dofs()
-        tip = np.zeros((2, sys_.n_u))
-        tip[0, ix] = tip[1, iy] = 1.0
-        self.rom, self.rom_info = hyperreduced.build(sys_.large(), V1, sys_.K, sys_.M, sys_.factor("K").solve, tip,
-                                                     self.c, status=status)
+        self.rom, self.rom_info = memo(sys_, ("large sheet", self.sheet.n_terms, blocks), lambda: _large_rom(
+            sys_, krylov_basis(sys_, np.hstack([sys_.fs_basis.T, Wq.T @ shapes]), blocks), self.c, status))
         self.structure = large_structure(sys_, self.sheet, self.rom, case)
         self.V = self.rom.V
         x_le, y_le, _ = sys_.chord()
@@ -274,7 +286,6 @@ class DeformedLatticeFlow(LatticeFlow):
     nonlinear reduced model (`flow.curved3d`, `hyperreduced`)."""
 
     def __init__(self, sys_: System, case, U: float, dt: float, motion: Motion, blocks: int, status=None):
-        from . import hyperreduced
         from .flow import stream3d
         from .flow.curved3d import DeformedStream3D, large_structure3d
         from .flow.lattice import Lattice
@@ -288,12 +299,8 @@ class DeformedLatticeFlow(LatticeFlow):
         ns = 2 * int(math.ceil(nc * span / self.c))
         self.lattice = Lattice.of(outline, nc, ns)
         self.area = case.fin.planform.area
-        V1 = lattice_basis(sys_, self.lattice, blocks)
-        ix, iy = sys_.tip_dofs()
-        tip = np.zeros((2, sys_.n_u))
-        tip[0, ix] = tip[1, iy] = 1.0
-        self.rom, self.rom_info = hyperreduced.build(sys_.large(), V1, sys_.K, sys_.M, sys_.factor("K").solve, tip,
-                                                     self.c, status=status)
+        self.rom, self.rom_info = memo(sys_, ("large lattice", nc, ns, blocks), lambda: _large_rom(
+            sys_, lattice_basis(sys_, self.lattice, blocks), self.c, status))
         self.structure = large_structure3d(sys_, self.lattice, self.rom, case)
         self.V = self.rom.V
         x_r, y_p, _ = sys_.chord()
@@ -336,6 +343,16 @@ class DeformedLatticeFlow(LatticeFlow):
         """The reduced plate against the full one at the last cycle's largest bend
         (`hyperreduced.check`)."""
         return _check_large(self, last)
+
+
+def _large_rom(sys_: System, V1: np.ndarray, length: float, status=None):
+    """The fin's nonlinear reduced model on the linear basis V1 (`hyperreduced.build`): (rom, info)."""
+    from . import hyperreduced
+
+    ix, iy = sys_.tip_dofs()
+    tip = np.zeros((2, sys_.n_u))
+    tip[0, ix] = tip[1, iy] = 1.0
+    return hyperreduced.build(sys_.large(), V1, sys_.K, sys_.M, sys_.factor("K").solve, tip, length, status=status)
 
 
 def _check_large(flow, last: int) -> dict:
@@ -529,7 +546,8 @@ def regime(thrust: float, power: float) -> str:
 def regime_line(attrs: dict, units: dict) -> str | None:
     """One line that names a swim's regime when it is not propulsion, with its mean thrust and
     power (None for propulsion)."""
-    T, P, F, W = attrs["mean_thrust"], attrs["mean_power"], units["force"], units["power"]
+    T, P = attrs["mean_thrust"], attrs.get("mean_power_per_metre", attrs["mean_power"])
+    F, W = units["force"], units["power"]
     if attrs["regime"] == "drag":
         return (f"the fin makes drag: mean thrust {T:.4g} {F} for a mean power of {P:.4g} {W}; it has no "
                 "propulsive efficiency (NaN)")

@@ -23,6 +23,7 @@ modal:
   media: [vacuum, water]
 static: {tip_force: [0.0, -10.0]}
 output: results/3d/{name}.h5
+swimmer: ../swimmer.yaml                # the swimmer behind the fin (fin swim --self-propelled)
 swim:                          # fin swim: the plate in a stream (README, "Swimming")
   speed: 1.0                   # m/s
   kinematics: {phase: -90}     # the kick of the 2D configs: the pitch lagging the heave

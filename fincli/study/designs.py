@@ -41,6 +41,9 @@ METRICS = {
     "swim_efficiency": ("1", "swim", "fin swim: mean thrust x speed / mean power where both are positive, else NaN (a drag, or power from the water)"),
     "strouhal": ("1", "swim", "fin swim: kick frequency x the tip's peak-to-peak excursion / speed"),
     "swim_tip_peak": ("m", "swim", "fin swim: the tip's largest elastic deflection over the last cycle"),
+    "speed": ("m/s", "swim", "fin swim self-propelled: the cruising speed, where the fin's net thrust = the body's drag"),
+    "cost_of_transport": ("J/m", "swim", "fin swim self-propelled: the ankle's mean power (the whole fin's) / speed"),
+    "distance_per_kick": ("m", "swim", "fin swim self-propelled: speed / kick frequency"),
     "mass": ("kg/m", None, "fin mass per metre of span"),
 }
 CONSTRAINT_NAMES = {"fin_length": "m", "kick_frequency": "Hz"}
@@ -121,8 +124,12 @@ def metrics_of(result_path, case) -> dict:
         if "swim" in f:
             a = f["swim"].attrs
             out.update(swim_thrust=float(a["mean_thrust"]), swim_net_thrust=float(a["net_thrust"]),
-                       swim_power=float(a["mean_power"]), swim_efficiency=float(a["efficiency"]),
+                       swim_power=float(a.get("mean_power_per_metre", a["mean_power"])),
+                       swim_efficiency=float(a["efficiency"]),
                        strouhal=float(a["strouhal"]), swim_tip_peak=float(a["tip_peak"]))
+            if a.get("self_propelled", False):
+                out.update(speed=float(a["speed"]), cost_of_transport=float(a["cost_of_transport"]),
+                           distance_per_kick=float(a["distance_per_kick"]))
             out["_regime"] = str(a.get("regime", "propulsion"))
     out["flags"] = range_flags(out, case)
     out.pop("_regime", None)

@@ -87,6 +87,8 @@ class Study:
             out += ["thrust_mean", "lift_rms", "moment_rms", "tip_peak"]
         if "swim" in self.analyses:
             out += ["swim_thrust", "swim_net_thrust", "swim_power", "swim_efficiency", "strouhal", "swim_tip_peak"]
+            if self.base.swim.self_propelled:
+                out += ["speed", "cost_of_transport", "distance_per_kick"]
         return tuple(out)
 
 
