@@ -9,10 +9,12 @@ STAMP  := $(VENV)/.installed
 .PHONY: setup test study study-3d results bench clean
 .DELETE_ON_ERROR:
 
+# --no-compile: the packages' byte code is made as each module is first imported, not all at once
+# (the set-up 52 s -> 22 s)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet --no-compile -e '.[test]'
 	touch $@
 
 setup: $(STAMP)
@@ -22,7 +24,7 @@ setup: $(STAMP)
 ## listed at the end.
 TEST_JOBS ?= 2
 test: $(STAMP)
-	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist load --durations=15
+	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadgroup --durations=15
 
 ## The seed study: every case's modal and dynamic analysis in the pool and its swim in a
 ## stream (with the linear structure and with large deflection), the swim studies of one layup of

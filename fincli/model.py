@@ -280,3 +280,8 @@ class Kind:
 
     def parts(self, water: bool) -> tuple:
         return tuple(p for p in self.recipes if water or p == "fin")
+
+    @property
+    def per_span(self) -> bool:
+        """Are its forces per metre of span (a strip), not the whole fin's?"""
+        return self.units["force"].endswith("/m")

@@ -554,17 +554,20 @@ def _draw_swim(ax, fr: dict, i: int, scale: float, box=None, top: bool = False):
     a, b = fr["offsets"][i], fr["offsets"][i + 1]
     p, g = fr["positions"][a:b], fr["strengths"][a:b]
     k = 2 if top else 1
-    ax.scatter(p[:, 0], p[:, k], c=g, cmap="coolwarm", vmin=-scale, vmax=scale, s=6, lw=0)
-    if top:
-        ax.plot(fr["outline"][i][:, 0], fr["outline"][i][:, 2], "k", lw=1.5)
-    else:
-        ax.plot(fr["fin"][i][:, 0], fr["fin"][i][:, 1], "k", lw=2.5)
+    dots = ax.scatter(p[:, 0], p[:, k], c=g, cmap="coolwarm", vmin=-scale, vmax=scale, s=6, lw=0)
+    line, = ax.plot(*_swim_line(fr, i, top), "k", lw=1.5 if top else 2.5)
     ax.set_aspect("equal")
     if box is not None:
         ax.set_xlim(box[0], box[1])
         ax.set_ylim(*(box[4:6] if top else box[2:4]))
     ax.set_xlabel("x [m] (the stream along +x)")
     ax.set_ylabel("z [m] (across the span)" if top else "y [m]")
+    return dots, line
+
+
+def _swim_line(fr: dict, i: int, top: bool) -> tuple:
+    """The fin at frame i: its outline from above, or its mid-line from the side."""
+    return (fr["outline"][i][:, 0], fr["outline"][i][:, 2]) if top else (fr["fin"][i][:, 0], fr["fin"][i][:, 1])
 
 
 def _swim_box(fr: dict) -> tuple:
@@ -586,9 +589,8 @@ def _swim_axes(plt, fr: dict, width: float, height: float):
     return fig, list(axes)
 
 
-def _draw_views(axes, fr, i, scale, box):
-    for j, ax in enumerate(axes):
-        _draw_swim(ax, fr, i, scale, box, top=j == 1)
+def _draw_views(axes, fr, i, scale, box) -> list:
+    return [_draw_swim(ax, fr, i, scale, box, top=j == 1) for j, ax in enumerate(axes)]
 
 
 def figure_wake(c: ResultCase, out: Path) -> str:
@@ -617,11 +619,21 @@ def animation_swim(c: ResultCase, out: Path) -> str:
     scale = float(np.abs(fr["strengths"]).max()) or 1.0
     box = _swim_box(fr)
 
+    views = _draw_views(axes, fr, 0, scale, box)
+    title = axes[0].set_title(f"{c.name}: t = {fr['time'][0]:.2f} s", fontsize=9)
+    fig.canvas.draw()
+    fig.set_layout_engine("none")            # the layout of the first frame serves every frame
+
     def draw(i):
-        for ax in axes:
-            ax.clear()
-        _draw_views(axes, fr, i, scale, box)
-        axes[0].set_title(f"{c.name}: t = {fr['time'][i]:.2f} s", fontsize=9)
+        # the frame's wake and fin into the first frame's artists (a redraw from scratch, with
+        # its layout, took 0.35 s a frame)
+        a, b = fr["offsets"][i], fr["offsets"][i + 1]
+        p, g = fr["positions"][a:b], fr["strengths"][a:b]
+        for j, (dots, line) in enumerate(views):
+            dots.set_offsets(p[:, [0, 2 if j == 1 else 1]])
+            dots.set_array(g)
+            line.set_data(*_swim_line(fr, i, j == 1))
+        title.set_text(f"{c.name}: t = {fr['time'][i]:.2f} s")
 
     anim = FuncAnimation(fig, draw, frames=len(fr["time"]))
     name = f"swim_{c.name}.gif"

@@ -52,7 +52,13 @@ class _Balanced(Exception):
 def fin_width(case) -> float:
     """The factor from the model's forces to the fin's: the 2D strip's per-metre forces times
     swimmer.fin_width, the plate's as they are."""
-    return case.swimmer.fin_width if case.model == "2d" else 1.0
+    return case.swimmer.fin_width if _per_span(case) else 1.0
+
+
+def _per_span(case) -> bool:
+    from . import models
+
+    return models.of(case).per_span
 
 
 class _Trials:
@@ -162,7 +168,7 @@ def _swimmer_attrs(case, a: dict, D: float, m: float) -> dict:
            "mean_power": P, "distance_per_kick": U / f, "cost_of_transport": P / U,
            "cost_of_transport_per_kg": P / U / case.swimmer.mass if case.swimmer.mass else math.nan,
            "froude_efficiency": propulsive_efficiency(D, P, U), "balance_residual": m / D}
-    if case.model == "2d":
+    if _per_span(case):
         out.update({"fin_width": w, "mean_power_per_metre": a["mean_power"]})
     return out
 

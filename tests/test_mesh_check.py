@@ -49,12 +49,14 @@ def _checked(args, out):
 
 @pytest.mark.parametrize("config, coarse, fine", [
     ("A-2L.yaml", ["--fin-size", 1.45e-3, "--far-size", 0.4], ["--fin-size", 0.725e-3, "--far-size", 0.2]),
-    ("3d/A-2L.yaml", ["--fin-size", 0.08], ["--fin-size", 0.04]),
+    ("3d/A-2L.yaml", ["--fin-size", 0.08], ["--fin-size", 0.06]),
 ], ids=["2d", "3d"])
 def test_mesh_check_changes_shrink_as_the_mesh_is_refined(tmp_path, config, coarse, fine):
-    """`fin modal --mesh-check` on a shipped config at a coarse mesh and at one twice as fine:
-    the change of the first two wet fin modes under the check's refinement is smaller on the
-    finer base mesh (the check measures a discretisation error that converges)."""
+    """`fin modal --mesh-check` on a shipped config at a coarse mesh and at a finer one (2D twice
+    as fine; 3D 0.08 and 0.06 m, where the first two wet fin modes change by 2.2 and 2.9 %, then
+    1.6 and 2.3 %; at 0.04 m, which takes twice as long, 1.4 and 1.8 %): the change of the first
+    two wet fin modes under the check's refinement is smaller on the finer base mesh (the check
+    measures a discretisation error that converges)."""
     md = ["--mesh-dir", tmp_path / "meshes"]
     a = _checked([ROOT / "configs" / config, *coarse, *md], tmp_path / "coarse.h5")
     b = _checked([ROOT / "configs" / config, *fine, *md], tmp_path / "fine.h5")

@@ -38,6 +38,7 @@ def test_empty_pool_modes_match_the_formula(tmp_path):
     assert np.all(f >= exact * (1 - 1e-9))       # P1 in the Rayleigh quotient: never below
 
 
+@pytest.mark.xdist_group("disk")     # one worker solves the fine disk for both
 def test_disk_added_mass_within_two_percent(disk_added_mass):
     """A rigid disk, a = 0.1 m, broadside in a 1 m cube: within 2 % of 8 rho a^3 / 3, and closer
     as the outline's elements shrink. The P1 jump falls to zero over the last element at the

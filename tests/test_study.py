@@ -227,20 +227,21 @@ def test_optimize_finds_a_known_optimum(study_dir, tmp_path):
     with the length, so the optimum is the length where f1 meets the target, found here by
     bisection with single fin runs. The Pareto set (one objective: the best design) is feasible,
     and its best/<id>.yaml, rerun by fin modal, gives its metrics."""
+    from fincli import modal
+    from fincli.config import parse_case
+    from fincli.runs import prepare
+
     def f1(length):
+        # a single fin run (in this process: the same model as fin modal's)
         case = yaml.safe_load(BASE)
         case["fin"]["layers"][1]["length"] = float(length)
         case["modal"] = {"media": ["vacuum"], "modes": 2}
-        p = tmp_path / "b.yaml"
-        p.write_text(yaml.safe_dump(case))
-        r = fin("modal", p, "-o", tmp_path / "b.h5", "--mesh-dir", tmp_path / "m")
-        assert r.returncode == 0, r.stderr
-        with h5py.File(tmp_path / "b.h5") as f:
-            return float(f["modal/vacuum/frequency"][0])
+        sys_ = prepare(parse_case(yaml.safe_dump(case), "<b>"), tmp_path / "m", water=False).system
+        return float(modal.solve(sys_, "vacuum", 1).frequency[0])
 
     lo, hi = 0.1, 0.6
     target = 0.5 * (f1(lo) + f1(hi))
-    for _ in range(7):
+    for _ in range(5):                   # to 0.016 m, within the 0.02 asked of the optimiser
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if f1(mid) < target else (lo, mid)
     (study_dir / "opt.yaml").write_text(OPT.replace("TARGET", f"{target:.6f}"))

@@ -299,6 +299,7 @@ def test_sudden_start_approaches_wagner():
     assert got == pytest.approx(want, rel=0.02)
 
 
+@pytest.mark.xdist_group("disk")     # one worker solves the fine disk for both
 def test_slow_stream_added_mass_against_the_3d_pool(disk_added_mass):
     """A rigid disk (radius 0.1 m) heaving at 20 Hz in a 0.01 m/s stream: the lift's part in phase
     with the acceleration is its added mass; the 3D pool's (the same disk in a 1 m cube,

@@ -45,13 +45,13 @@ def plate():
     case = parse_case(STIFF + f"""
 dynamic: {{kinematics: {{heave_amplitude: {H0}, pitch_amplitude: 0.0, phase: 0.0, frequency: {f}}}}}
 swimmer: {{drag: {{coefficient: {K}}}, fin_width: 1.0, mass: 75.0}}
-""", "<plate>", {"swim": {"speed": "self-propelled", "cycles": 4}})
+""", "<plate>", {"swim": {"speed": "self-propelled", "cycles": 3}})
     return assemble(case, build_mesh(case), water=False), K, f
 
 
 def test_cruise_meets_garricks_balance(plate):
     """In pure heave Garrick's thrust (pi rho c / 2) |C(k)|^2 omega^2 h0^2 meets K U^2 at one k*
-    (here 0.5), so the cruise is U* = omega c / (2 k*) = 2 m/s: within 1 % (measured 1.5e-4), the
+    (here 0.5), so the cruise is U* = omega c / (2 k*) = 2 m/s: within 1 % (measured 5e-5), the
     balance residual below 2e-3, from a start at 1 m/s; the swimmer's figures are the swim's."""
     sys_, K, f = plate
     out, a, tm, n = swimmer.cruise(sys_, sys_.case)
@@ -68,8 +68,8 @@ def test_cruise_meets_garricks_balance(plate):
 def test_a_power_sets_the_kick_and_the_speed(plate):
     """At an ankle power P the heaving plate cruises at the same k* for any frequency, so
     U* = (2 P / (C_P(k*) rho c))^(1/3): P chosen as Garrick's power at 2 m/s and k* (0.398 Hz),
-    the kick started at 0.3 Hz finds U* within 1 % and the frequency within 1 % (measured 1.8e-4
-    and 2.6e-4, in 7 swims); the power is met within 2e-3."""
+    the kick started at 0.3 Hz finds U* within 1 % and the frequency within 1 % (measured 1.4e-4
+    and 3.1e-4, in 7 swims); the power is met within 2e-3."""
     sys_, K, f = plate
     _, P = garrick_heave(K_STAR, U_STAR)
     case = with_values(sys_.case, {"dynamic.kinematics.frequency": 0.3})
