@@ -27,11 +27,11 @@ test: $(STAMP)
 	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadgroup --durations=15
 
 ## The seed study: every case's modal and dynamic analysis in the pool and its swim in a
-## stream (with the linear structure and with large deflection), the swim studies of one layup of
-## each family over the kick frequency, then the report.
+## stream (with the linear structure and with large deflection), each fin's cruising speed with the
+## shipped swimmer, the swim studies of one layup of each family over the kick frequency, then the report.
 study: report/README.md
 
-results: $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5)
+results: $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(CASES:%=results/cruise/%.h5)
 
 SWIM_STUDIES := studies/A-5L-swim studies/B-5L-swim
 
@@ -45,12 +45,16 @@ results/%.h5: configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
 results/large/%.h5: configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
 	$(BIN)/fin swim $< --deflection large -o $@
 
+# The swimmer of configs/swimmer.yaml propelled by each fin: its cruising speed (fin swim --self-propelled).
+results/cruise/%.h5: configs/%.yaml configs/base.yaml configs/swimmer.yaml $(SRC) | $(STAMP)
+	$(BIN)/fin swim $< --self-propelled -o $@
+
 studies/%-swim/designs.csv: configs/studies/%-swim.yaml configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
 	rm -rf studies/$*-swim
 	$(BIN)/fin sweep $< -o studies/$*-swim
 
-report/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(SWIM_STUDIES:%=%/designs.csv) | $(STAMP)
-	$(BIN)/fin report $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(SWIM_STUDIES) -o report
+report/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(CASES:%=results/cruise/%.h5) $(SWIM_STUDIES:%=%/designs.csv) | $(STAMP)
+	$(BIN)/fin report $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(CASES:%=results/cruise/%.h5) $(SWIM_STUDIES) -o report
 
 ## The seed layups in 3D (configs/3d): wet modes, 10 s dynamics and the swim, the efficiency map
 ## of A-4L over speed and kick frequency, then a report beside the 2D ones.

@@ -470,7 +470,8 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
     every = [ResultCase(p) for p in paths if not is_study(Path(p))]
     if not every:
         raise ResultError("no result files given")
-    cases = [c for c in every if c.modal or c.dynamic or _deflection(c) == "small"] or every   # large swims aside
+    cases = [c for c in every if c.modal or c.dynamic or (_deflection(c) == "small" and not _self_propelled(c))] or every
+    # (the large swims and the self-propelled ones aside: the Swimming section takes them)
     files.check_writable(out, directory=True)
     paper = paper_tables()
     lines = ["# fincli seed study: our numbers beside the paper's", "",
@@ -783,6 +784,41 @@ def _swim_ranking(group: list[ResultCase], out: Path) -> list[str]:
                     f"One cycle of {best.name} (GIF): ![one cycle]({animation_swim(best, out)})", ""]
 
 
+# The monofin swimmers measured by Zamparo et al. (2006), set beside the cruises (a comparison,
+# not a fit): speed [m/s], kick frequency [Hz], Froude efficiency (mean, sd).
+ZAMPARO_2006 = {"speed": 0.8, "frequency": 0.64, "froude_efficiency": (0.76, 0.05)}
+
+
+def _self_propelled(c: ResultCase) -> bool:
+    return c.swim is not None and bool(c.swim["attrs"].get("self_propelled", False))
+
+
+def cruise_table(group: list[ResultCase]) -> list[str]:
+    """The self-propelled swims ranked by their cruising speed: what each fin gives the swimmer
+    (the speed, the distance a kick, the ankle's power, the cost of a metre, Froude's efficiency),
+    with Zamparo's monofin swimmers below as a comparison."""
+    z = ZAMPARO_2006
+    a0 = group[0].swim["attrs"]
+    width = f" The 2D strips' forces and power are times the fin's width {a0['fin_width']:g} m." if "fin_width" in a0 else ""
+    lines = ["Each fin propelling the swimmer of its case (`swimmer`: the body's passive drag, the fin excluded) "
+             "at the speed where its mean net thrust carries that drag (`fin swim --self-propelled`), with the "
+             f"kick of its case.{width} Passive drag is the least a kicking body meets (its active drag is some 1.5 "
+             "times it), so each speed is an upper bound and each cost a lower one.", "",
+             "| rank | case | speed [m/s] | kick [Hz] | distance a kick [m] | ankle power [W] | cost [J/m] | "
+             "cost [J/(kg m)] | Froude efficiency | St | tip peak [mm] | balance residual |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for i, c in enumerate(sorted(group, key=lambda c: -c.swim["attrs"]["speed"])):
+        a = c.swim["attrs"]
+        lines.append(f"| {i + 1} | {c.name} | {a['speed']:.3f} | {a['frequency']:.3g} | {a['distance_per_kick']:.3g} | "
+                     f"{a['mean_power']:.3g} | {a['cost_of_transport']:.3g} | {a['cost_of_transport_per_kg']:.3g} | "
+                     f"{a['froude_efficiency']:.3f} | {a['strouhal']:.3f} | {1e3 * a['tip_peak']:.0f} | "
+                     f"{a['balance_residual']:+.1e} |")
+    lines += [f"| | Zamparo et al. 2006, monofin swimmers (measured) | about {z['speed']:g} | {z['frequency']:g} | "
+              f"{z['speed'] / z['frequency']:.2g} | | | | {z['froude_efficiency'][0]:.2f} +- "
+              f"{z['froude_efficiency'][1]:.2f} | | | |", ""]
+    return lines
+
+
 def _layup(c: ResultCase) -> str:
     return c.name[:-3] if c.name.endswith("-3d") else c.name
 
@@ -887,11 +923,12 @@ def swimming_section(cases: list[ResultCase], studies: list[Path], out: Path) ->
     side by side), the wakes, one cycle animated, C_T and efficiency against St from the swim
     studies of one key and the efficiency maps of those over speed and kick frequency; with
     large-deflection swims beside the linear ones, the two side by side."""
-    large = [c for c in cases if c.swim is not None and _deflection(c) == "large"]
-    sw = [c for c in cases if c.swim is not None and _deflection(c) == "small"] or large
+    cruise = [c for c in cases if _self_propelled(c)]
+    large = [c for c in cases if c.swim is not None and _deflection(c) == "large" and c not in cruise]
+    sw = [c for c in cases if c.swim is not None and _deflection(c) == "small" and c not in cruise] or large
     curves = [cv for cv in (study_swim_curves(p) for p in studies) if cv]
     maps = [mp for mp in (study_swim_map(p) for p in studies) if mp]
-    if not sw and not curves and not maps:
+    if not sw and not curves and not maps and not cruise:
         return []
     lines = ["## Swimming", ""]
     if sw:
@@ -915,6 +952,10 @@ def swimming_section(cases: list[ResultCase], studies: list[Path], out: Path) ->
                                    [c for c in large if c.model == model], out)
             if part:
                 lines += [f"### {title}", ""] + part
+    for title, model in (("The swimmer: how fast each fin swims (2D)", "2d"), ("The swimmer: how fast each fin swims (3D)", "3d")):
+        group = [c for c in cruise if c.model == model]
+        if group:
+            lines += [f"### {title}", ""] + cruise_table(group)
     if curves:
         lines += ["C_T and efficiency against the Strouhal number over a sweep of kick frequencies (the swim studies "
                   + ", ".join(f"`{cv['name']}`" for cv in curves) + "):", "",

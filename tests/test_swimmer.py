@@ -145,8 +145,9 @@ def STIFF_FILE(d):
 
 def test_swim_command_self_propelled_and_a_drag_no_speed_balances(tmp_path):
     """`fin swim --self-propelled` writes the cruise's attributes and prints them (2D: the strip
-    times the fin's width, said so); a body drag the fin cannot carry is one line with the
-    largest margin, exit 1, no file."""
+    times the fin's width, said so), and `fin report` ranks it by its speed beside Zamparo's
+    monofin swimmers; a body drag the fin cannot carry is one line with the largest margin,
+    exit 1, no file."""
     base = STIFF_FILE(tmp_path)
     cfg = tmp_path / "sp.yaml"
     cfg.write_text(f"extends: {base}\nmesh: {{fin_size: 5.8e-3}}\n"
@@ -164,6 +165,13 @@ def test_swim_command_self_propelled_and_a_drag_no_speed_balances(tmp_path):
             assert np.isfinite(a[k]), k
         assert a["mean_power"] == pytest.approx(0.7 * a["mean_power_per_metre"])
         assert abs(a["balance_residual"]) < 2e-3
+        speed = float(a["speed"])
+    r = fin("report", out, "-o", tmp_path / "rep")
+    assert r.returncode == 0, r.stderr
+    text = (tmp_path / "rep" / "README.md").read_text()
+    assert "### The swimmer: how fast each fin swims (2D)" in text and "Zamparo et al. 2006" in text
+    row = next(line for line in text.splitlines() if line.startswith("| 1 |"))
+    assert float(row.split("|")[3]) == pytest.approx(speed, abs=5e-4)
     cfg.write_text(cfg.read_text().replace("coefficient: 25.0", "coefficient: 1.0e5"))
     r = fin("swim", cfg, "--self-propelled", "-o", tmp_path / "none.h5", "--mesh-dir", tmp_path)
     assert r.returncode == 1, r.stderr
