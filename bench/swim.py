@@ -10,7 +10,9 @@ the convergence in steps and panels, and a study of 36 swims on two Dask workers
    Theodorsen, mean thrust and efficiency against Garrick (`flow.reference`), k = 0.1 .. 2.
 3. A-5L: mean thrust and efficiency against steps per cycle (32 .. 512) and panels (8 .. 32),
    with the observed order.
-4. 36 designs of A-3L (second ply's length and angle, kick frequency) with analyses [swim] on a
+4. The shipped swimmer propelled by A-5L and by the 3D A-4L (`--self-propelled`): the swims each
+   root-find needed, the time against one swim.
+5. 36 designs of A-3L (second ply's length and angle, kick frequency) with analyses [swim] on a
    LocalCluster of 2 workers: designs per minute.
 """
 
@@ -118,6 +120,24 @@ def convergence():
             print(f"  {p:>3} terms: thrust {v[0]:.6g} ({e[0]:.1e} from 48), efficiency {v[1]:.6f} ({e[1]:.1e})")
 
 
+def cruise():
+    """The shipped swimmer propelled by A-5L (2D) and A-4L (3D): the swims each root-find needed and
+    the whole command's time against one `fin swim` at a prescribed speed (the mesh reused)."""
+    print("\nself-propelled (configs/swimmer.yaml), whole commands with the mesh reused")
+    with tempfile.TemporaryDirectory() as d:
+        for cfg in (ROOT / "configs" / "A-5L.yaml", ROOT / "configs" / "3d" / "A-4L.yaml"):
+            times = {}
+            for name, extra in (("mesh", []), ("one swim", []), ("cruise", ["--self-propelled"])):
+                t0 = time.perf_counter()
+                r = subprocess.run([sys.executable, "-m", "fincli", "swim", cfg, "-o", Path(d) / "r.h5", "--mesh-dir", d,
+                                    *extra], capture_output=True, text=True)
+                assert r.returncode == 0, r.stderr
+                times[name] = time.perf_counter() - t0
+            line = next(x for x in r.stdout.splitlines() if "self-propelled  " in x).split()
+            print(f"  {cfg.relative_to(ROOT)}: {line[1]} m/s in {r.stderr.count('trial ')} swims, {times['cruise']:.1f} s "
+                  f"against {times['one swim']:.1f} s for one swim: {times['cruise'] / times['one swim']:.2f} times")
+
+
 STUDY = """base: {base}
 vary:
   fin.layers[1].length: [0.5, 0.6, 0.7]
@@ -148,6 +168,7 @@ def main():
         linear_theory()
     convergence()
     if not a.quick:
+        cruise()
         study()
 
 
