@@ -407,7 +407,9 @@ def test_a_wide_flexible_plate_swims_as_the_2d_strip(tmp_path):
     pitching 5 deg at k = 1.5 with the tip deflecting some 6 cm: its thrust per metre of span and
     its efficiency within 3 % of the 2D `fin swim` of the same layup and kick, two independent
     fluid models (measured with 6 rings along the chord: -2.3 % and +1.1 %; the lattice's own
-    error at 6 rings is about 1 %)."""
+    error at 6 rings is about 1 %). The leading-edge suction's share of the thrust within a
+    factor 2 of the strip's (measured 6.7 % against 9.9 %; taken in the plane of the undeflected
+    plate, the lattice's suction took in the pressure's push on the bent plate's slope: -2.2 %)."""
     kick = {"speed": 1.0, "steps_per_cycle": 64, "cycles": 4,
             "kinematics": {"heave_amplitude": 0.05, "pitch_amplitude": 5.0, "frequency": 0.6, "phase": -90}}
     plate = tmp_path / "plate.yaml"
@@ -422,6 +424,8 @@ def test_a_wide_flexible_plate_swims_as_the_2d_strip(tmp_path):
         got[name] = swim.run(prepare(case, tmp_path / "meshes", water=False).system)[1]
     assert got["plate"]["mean_thrust"] / 3.2 == pytest.approx(got["strip"]["mean_thrust"], rel=0.03)
     assert got["plate"]["efficiency"] == pytest.approx(got["strip"]["efficiency"], rel=0.03)
+    share = {k: v["mean_suction"] / v["mean_thrust"] for k, v in got.items()}
+    assert 0.5 < share["plate"] / share["strip"] < 2.0, share
 
 
 def test_a_swim_that_diverges_stops(a4, monkeypatch):

@@ -37,7 +37,8 @@ cannot (the leading-edge suction, the induced drag, the pressure on the deflecte
 slope). Their normal part and the plate's loads differ only by the bound rings' own in-plane
 velocity, which the linear loads leave out: 3.5e-6 on rectangles, 6e-4 of the peak on the
 shipped planform. The leading-edge suction is the
-in-plane force on every row's spanwise segments (`suction`: its thrust share; the edge's
+in-plane force on every row's spanwise segments, in the plane of each deflected ring
+(`suction`: its thrust share; the edge's
 singularity that a continuous sheet puts at its leading edge is spread over the rows of a
 lattice, which the first row alone held to 84 %: a flat plate in pure heave kept 16 % of its
 thrust without suction, where Garrick gives it none); without
@@ -363,8 +364,13 @@ class Stream3D:
         area = L.area.ravel()
         tilted = nrm[None] - np.outer(st.Wx_c @ q, R[:, 0]) - np.outer(st.Wz_c @ q, R[:, 2])
         Fu = rho * (dG * area)[:, None] * tilted                      # along the deflected normal
+        # the suction: each ring's leading segment's force in the plane of the deflected ring (the
+        # rings and their leading segments share an order); in the plane of the undeflected plate
+        # it took in the pressure's push on the slope as well (on A-4L: 74 % of the thrust for
+        # 14 % on the deformed lattice of large deflection)
         lead = Fs[self.seg_lead]
-        lead_inplane = lead - np.outer(lead @ nrm, nrm)
+        n_lead = tilted / np.linalg.norm(tilted, axis=1)[:, None]
+        lead_inplane = lead - np.einsum("pk,pk->p", lead, n_lead)[:, None] * n_lead
         F = Fs.sum(axis=0) + Fu.sum(axis=0)
         Mo = np.cross(mid - O, Fs).sum(axis=0) + np.cross(Xc - O, Fu).sum(axis=0)
         if not self.suction:
