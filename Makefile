@@ -9,12 +9,10 @@ STAMP  := $(VENV)/.installed
 .PHONY: setup test study study-3d results bench clean
 .DELETE_ON_ERROR:
 
-# --no-compile: the packages' byte code is made as each module is first imported, not all at once
-# (the set-up 52 s -> 22 s)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet --no-compile -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $@
 
 setup: $(STAMP)

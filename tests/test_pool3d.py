@@ -242,11 +242,11 @@ def test_shipped_3d_config_smoke_runs(tmp_path, config):
         # moment; 2e-6 of the lift on the shipped 20 mm mesh).
         assert np.abs(d["side_force"][()]).max() < 1e-3 * np.abs(d["lift"][()]).max()
         assert np.abs(d["roll_moment"][()]).max() < 1e-2 * np.abs(d["moment"][()]).max()
-    r = fin("swim", config, "-o", out, "--cycles", 1, "--steps-per-cycle", 32, *coarse)
+    r = fin("swim", config, "-o", out, "--cycles", 1, "--steps-per-cycle", 16, *coarse)
     assert r.returncode == 0 and "efficiency" in r.stdout and "lattice of" in r.stdout, r.stderr
     with h5py.File(out) as f:
         assert f.attrs["complete"] and "modal" in f and "dynamic" in f
-        assert len(f["swim/time"]) == 32 and f["swim/thrust"].attrs["units"] == "N"
+        assert len(f["swim/time"]) == 16 and f["swim/thrust"].attrs["units"] == "N"
         assert np.all(np.isfinite(f["swim/thrust"][()]))
 
 

@@ -449,7 +449,7 @@ def test_the_report_swims_2d_and_3d_side_by_side_with_a_map(tmp_path):
     assert fin("swim", ROOT / "configs" / "A-4L.yaml", "-o", a2, *short).returncode == 0
     assert fin("swim", A4, "-o", a3, "--fin-size", 0.05, *short).returncode == 0
     (tmp_path / "base.yaml").write_text(yaml.safe_dump({"extends": str(A4), "name": "A-4L-3d", "mesh": {"fin_size": 0.05},
-                                                        "swim": {"cycles": 1, "steps_per_cycle": 32}}))
+                                                        "swim": {"cycles": 1, "steps_per_cycle": 32, "panels": 4}}))
     (tmp_path / "map.yaml").write_text("base: base.yaml\nvary:\n  swim.speed: [1.0, 1.5]\n"
                                        "  swim.kinematics.frequency: [0.25, 0.35]\nanalyses: [swim]\n")
     r = fin("sweep", tmp_path / "map.yaml", "-o", tmp_path / "map", "--workers", 1)
