@@ -119,9 +119,17 @@ class _NoError(Exception):
 
 
 def _load(config: Path, overrides: dict | None = None):
-    from .config import load_case, pivot_warning
+    from .config import ConfigError, load_case, pivot_warning
 
-    case = load_case(config, overrides)
+    try:
+        case = load_case(config, overrides)
+    except ConfigError as e:
+        # a value given by an option is the option's fault, not the file's
+        given = {f"{s}.{k}" for s, kv in (overrides or {}).items() if isinstance(kv, dict) for k in kv}
+        if e.key in given:
+            raise ConfigError("the command line", f"--{e.key.rsplit('.', 1)[-1].replace('_', '-')} ({e.key})",
+                              e.message) from None
+        raise
     w = pivot_warning(case)
     if w:
         _warn(f"{config}: {w}")

@@ -658,6 +658,7 @@ def _pivot(ck: _Checker, value, root_mid: tuple, length: float) -> tuple:
     return root_mid if p is None else p
 
 
+THICK = 0.05                   # a fin that does not fit its pool and is this thick for its length: the thickness is named
 SELF_PROPELLED_START = 1.0     # m/s: where the search for a self-propelled speed starts
 
 
@@ -829,6 +830,12 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
         root = ((L - plies[0].length) / 2, H / 2 - height / 2)
     x0, y0 = root
     if model == "2d" and not (0 < x0 and x0 + plies[0].length < L and 0 < y0 and y0 + height < H):
+        if height > THICK * plies[0].length:
+            # a thickness in mm for m (the seed's 5.8 mm is 0.7 % of its 0.8 m)
+            given = [i for i, lay in enumerate(layers) if "thickness" in lay]
+            ck.fail(f"fin.layers[{given[0]}].thickness" if given else "fin.thickness",
+                    f"the plies are {height:g} m thick, over {THICK:.0%} of the fin's length {plies[0].length:g} m, "
+                    "and do not fit the pool: thicknesses are in metres (5.8e-3 for 5.8 mm)")
         ck.fail("fin.root", f"the fin [{x0:g}, {x0 + plies[0].length:g}] x [{y0:g}, {y0 + height:g}] m "
                             f"must lie inside the pool [0, {L:g}] x [0, {H:g}] m without touching a side")
     pivot = _pivot(ck, f["pivot"], (x0, y0 + height / 2), plies[0].length if planform is None else planform.length)

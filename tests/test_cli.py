@@ -294,3 +294,18 @@ def test_every_key_fin_validate_prints_is_documented(config):
     missing = sorted((printed | ortho | {"extends", "fin.layers[].thickness", "fin.layers[].material"})
                      - _documented_keys())
     assert not missing, missing
+
+
+def test_a_bad_option_is_named_and_a_thickness_in_mm_is_the_thickness(tmp_path):
+    """`--speed 0` is the option's fault, not the file's: the line names --speed; plies 5.8 m
+    thick (mm for m) that do not fit the pool are named by their thickness, not by fin.root,
+    even in `fin static`; one line, exit 2, no file."""
+    r = fin("swim", ROOT / "configs" / "A-5L.yaml", "--speed", 0, "-o", tmp_path / "s.h5")
+    assert r.returncode == 2 and "the command line: --speed (swim.speed): must be > 0" in r.stderr, r.stderr
+    assert str(ROOT / "configs" / "A-5L.yaml") not in r.stderr and not (tmp_path / "s.h5").exists()
+    cfg = tmp_path / "thick.yaml"
+    cfg.write_text(f"extends: {ROOT / 'configs' / 'A-3L.yaml'}\nfin: {{thickness: 5.8}}\n")
+    r = fin("static", cfg, "-o", tmp_path / "t.h5")
+    assert r.returncode == 2 and "fin.thickness: the plies are 5.8 m thick" in r.stderr, r.stderr
+    assert "fin.root" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "t.h5").exists()
