@@ -569,7 +569,7 @@ def static_cmd(config: Path = typer.Argument(..., help="YAML case file."),
 def fit_cmd(config: Path = typer.Argument(..., help="YAML case file (of measurements without case:)."),
             measurements: Path = typer.Argument(..., help="YAML file: parameters (with bounds) and measurements."),
             output: Optional[Path] = typer.Option(
-                None, "-o", "--output", help="Folder for the fitted cases (default: the measurement file's)."),
+                None, "-o", "--output", help="Folder for the fitted cases (default: results/fit)."),
             mesh_dir: str = MESH_DIR, fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE):
     """Fit ply (and water) constants to measured frequencies and tip deflections."""
     with guard():

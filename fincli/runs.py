@@ -314,12 +314,12 @@ def run_static(case: Case, output: str | Path, mesh_dir: str | Path = "meshes", 
 def run_fit(case_path: str | Path, measurements: str | Path, out_dir: str | Path | None = None,
             mesh_dir: str | Path = "meshes", status=None, warn=None, overrides: dict | None = None) -> dict:
     """fin fit: read the measurement file, fit, write <name>.fitted.yaml for each case and
-    <measurements>.fit.yaml (in out_dir, default the measurement file's folder). `overrides`
+    <measurements>.fit.yaml (in out_dir, default results/fit). `overrides`
     (mesh sizes) apply to every case."""
     from . import fit
 
     ff = fit.load_fit(case_path, measurements, overrides)
-    out_dir = Path(measurements).parent if out_dir is None else Path(out_dir)
+    out_dir = Path("results") / "fit" if out_dir is None else Path(out_dir)   # not into the source tree
     files.check_writable(out_dir, directory=True)
     res = fit.fit(ff, lambda case, water: prepare(case, mesh_dir, water=water).system, status)
     for w in res.undetermined:

@@ -216,15 +216,19 @@ def test_fin_fit_writes_cases_that_fin_takes(cases, tmp_path):
 
 def test_the_shipped_tap_test_example(tmp_path):
     """configs/fit/tap-test.yaml (the README's worked example), on a coarse mesh: the fit
-    converges, names no undetermined constant, and the fitted cases run."""
+    converges, names no undetermined constant, and the fitted cases run; without -o they are
+    written to results/fit/ under the working folder, not beside the measurement file."""
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
     coarse = ["--fin-size", "1.9e-3", "--far-size", "0.3", "--mesh-dir", tmp_path / "m"]
+    before = sorted((root / "configs" / "fit").iterdir())
     r = subprocess.run([sys.executable, "-m", "fincli", "fit", root / "configs" / "A-3L.yaml",
-                        root / "configs" / "fit" / "tap-test.yaml", "-o", tmp_path, *coarse],
-                       capture_output=True, text=True)
+                        root / "configs" / "fit" / "tap-test.yaml", *coarse],
+                       capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 0 and "warning" not in r.stderr, r.stderr
+    assert sorted((root / "configs" / "fit").iterdir()) == before
+    tmp_path = tmp_path / "results" / "fit"
     summary = yaml.safe_load((tmp_path / "tap-test.fit.yaml").read_text())
     vf = summary["parameters"]["materials.ply.micromechanics.fiber_fraction"]
     assert 0.45 < vf["value"] < 0.65 and vf["std_error"] < 0.02
