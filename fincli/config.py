@@ -242,10 +242,6 @@ class Swimmer:
     TABLE_REACH = 1.5                        # a table's drag is extrapolated up to this times its top speed
 
     @property
-    def has_drag(self) -> bool:
-        return self.drag_coefficient is not None or self.drag_table is not None
-
-    @property
     def top_speed(self) -> float:
         """The fastest speed the drag is known at [m/s] (inf for a coefficient)."""
         return math.inf if self.drag_table is None else self.TABLE_REACH * self.drag_table[-1][0]
