@@ -31,6 +31,8 @@ import time
 
 import numpy as np
 
+from threadpoolctl import threadpool_limits
+
 from . import reduced
 from .dynamic import Motion
 from .flow import reference as ref
@@ -448,32 +450,35 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
     i_thrust, i_power = keys.index("thrust"), keys.index("power")
     t1 = time.perf_counter()
     cycle = 0
-    while True:
-        cycle += 1
-        cyc, frames = [], []
-        for i in range(spc):
-            o = stream.step()
-            cyc.append([o[k] for k in keys])
-            tips.append(o["tip"])
-            reach = float(np.max(np.abs(o["tip"])))
-            if not reach <= DIVERGED * c:
-                raise SwimError(f"the swim diverged in cycle {cycle} at t = {o['time']:.3g} s: the tip deflected by "
-                                f"{reach:.3g} m, more than the fin's length (a kick far beyond this linear model's "
-                                "range, or the fin meeting its own wake); a gentler kick, a higher speed or more "
-                                "swim.steps_per_cycle")
-            if i in shots:
-                frames.append(fl.frame())
-            through = through or fl.through()
-        arr = np.array(cyc)
-        if not np.all(np.isfinite(arr)):
-            raise SwimError(f"the swim blew up in cycle {cycle} (non-finite forces); try more swim.steps_per_cycle")
-        rows += cyc
-        means.append((arr[:, i_thrust].mean(), arr[:, i_power].mean()))
-        change = _change(means[-2], means[-1]) if cycle > 1 else math.inf
-        if progress is not None:
-            progress(cycle, fixed_cycles, change)
-        if (cycle >= fixed_cycles) if fixed_cycles is not None else (change < CYCLE_TOLERANCE or cycle >= MAX_CYCLES):
-            break
+    # one BLAS thread: the lattice's compiled sums take both cores, and a BLAS thread left
+    # spinning after a step's dense solve halved them
+    with threadpool_limits(1, user_api="blas"):
+        while True:
+            cycle += 1
+            cyc, frames = [], []
+            for i in range(spc):
+                o = stream.step()
+                cyc.append([o[k] for k in keys])
+                tips.append(o["tip"])
+                reach = float(np.max(np.abs(o["tip"])))
+                if not reach <= DIVERGED * c:
+                    raise SwimError(f"the swim diverged in cycle {cycle} at t = {o['time']:.3g} s: the tip deflected by "
+                                    f"{reach:.3g} m, more than the fin's length (a kick far beyond this linear model's "
+                                    "range, or the fin meeting its own wake); a gentler kick, a higher speed or more "
+                                    "swim.steps_per_cycle")
+                if i in shots:
+                    frames.append(fl.frame())
+                through = through or fl.through()
+            arr = np.array(cyc)
+            if not np.all(np.isfinite(arr)):
+                raise SwimError(f"the swim blew up in cycle {cycle} (non-finite forces); try more swim.steps_per_cycle")
+            rows += cyc
+            means.append((arr[:, i_thrust].mean(), arr[:, i_power].mean()))
+            change = _change(means[-2], means[-1]) if cycle > 1 else math.inf
+            if progress is not None:
+                progress(cycle, fixed_cycles, change)
+            if (cycle >= fixed_cycles) if fixed_cycles is not None else (change < CYCLE_TOLERANCE or cycle >= MAX_CYCLES):
+                break
     tm["stepping"] = time.perf_counter() - t1
     tm["per_step"] = tm["stepping"] / len(rows)
     H = np.array(rows)

@@ -124,20 +124,13 @@ class DeformedStream3D(Stream3D):
         Pk, Ps = self.points(q, "colloc"), self.points(q, "seg")
         n, _, _, _ = self.normals(corners)
         grid = corners.reshape(self.nc + 1, self.ns + 1, 3)
-        rA, rB = lat.ring_segments(grid)
-        rA, rB = rA.reshape(-1, 3), rB.reshape(-1, 3)
         N = self.nc * self.ns
-        uk = lat.unit_velocity(Pk, rA, rB, self.core).reshape(len(Pk), N, 4, 3).sum(axis=2)       # fin frame
-        us = lat.unit_velocity(Ps, rA, rB, self.core).reshape(len(Ps), N, 4, 3).sum(axis=2)
+        uk = lat.ring_velocity(Pk, grid, self.core).reshape(len(Pk), N, 3)       # fin frame
+        us = lat.ring_velocity(Ps, grid, self.core).reshape(len(Ps), N, 3)
         Xk, Xs = self.world(Pk, t), self.world(Ps, t)
         te_now = self.world(grid[-1], t)
-        wa, wb = lat.ring_segments(self._newest(te_now))
-        uw = lat.unit_velocity(np.vstack([Xk, Xs]), wa.reshape(-1, 3), wb.reshape(-1, 3), self.core)
-        uw = uw.reshape(len(uw), self.sub, self.ns, 4, 3).sum(axis=3)
-        k = np.arange(self.sub) / self.sub
-        G_last = self.wake_G[0] if len(self.wake_G) else np.zeros(self.ns)
-        u_new = np.einsum("psjk,s->pjk", uw, 1 - k)                       # per unit G_te, world
-        vw = self.wake_velocity(np.vstack([Xk, Xs]), te_now) + np.einsum("psjk,s,j->pk", uw, k, G_last)
+        u_new, v_last = self.newest_velocity(np.vstack([Xk, Xs]), te_now)      # per unit G_te, world
+        vw = self.wake_velocity(np.vstack([Xk, Xs]), te_now) + v_last
         nk = len(Xk)
         ctx = {"t": t, "O": O, "R": R, "thd": thd, "bq": bdf(self.q, self.dt), "bv": bdf(self.qd, self.dt),
                "bg": bdf(self.G, self.dt), "c": self.motion.load_coefficients(t), "uk": uk, "us": us,

@@ -156,61 +156,114 @@ def ring_segments(grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def velocity(P: np.ndarray, A: np.ndarray, B: np.ndarray, G: np.ndarray, core: float) -> np.ndarray:
     """Velocity (n, 3) at points P (n, 3) of segments A -> B (m, 3) of circulations G (m,), the
-    core's radius `core` [m]."""
+    core's radius `core` [m]: the direct sum over every pair."""
+    A, B, G = _f(A), _f(B), np.ascontiguousarray(G, float)
+    R0 = B - A
+    L2 = np.einsum("mk,mk->m", R0, R0)
+    keep = (G != 0.0) & (L2 > 0.0)
     out = np.zeros((len(P), 3))
-    if len(A):
-        _velocity(_f(P), _f(A), _f(B), np.ascontiguousarray(G, float), core ** 2, out)
+    if keep.any():
+        _velocity(_f(P), _f(A[keep].T), _f(R0[keep].T), core ** 2 * L2[keep], G[keep] / (4.0 * np.pi), out)
     return out
 
 
-def unit_velocity(P: np.ndarray, A: np.ndarray, B: np.ndarray, core: float) -> np.ndarray:
-    """(n, m, 3): the velocity at each point of each segment at unit circulation."""
-    out = np.zeros((len(P), len(A), 3))
-    if len(A):
-        _unit(_f(P), _f(A), _f(B), core ** 2, out)
-    return out
+def ring_velocity(P: np.ndarray, grid: np.ndarray, core: float) -> np.ndarray:
+    """(n, rows, cols, 3): the velocity at each point P (n, 3) of each ring of a corner grid
+    (rows + 1, cols + 1, 3) at unit circulation (its four segments in `ring_segments`' order;
+    each segment shared by two rings computed once)."""
+    out = np.zeros((len(P), 3, grid.shape[0] - 1, grid.shape[1] - 1))
+    if out.size:
+        _rings(_f(P), *_grid_segments(grid, core), np.zeros((0, 0)), out)
+    return np.moveaxis(out, 1, -1)
+
+
+def column_velocity(P: np.ndarray, grid: np.ndarray, core: float, W: np.ndarray) -> np.ndarray:
+    """(len(W), n, cols, 3): at each point P (n, 3), the velocity of each column of a corner
+    grid's rings (rows + 1, cols + 1, 3) with ring (i, j) at circulation W[a, i], for each
+    weighting a of W (na, rows): `ring_velocity` summed over the rows without the (n, rows,
+    cols, 3) array."""
+    out = np.zeros((len(W), len(P), 3, grid.shape[1] - 1))
+    if out.size:
+        _rings(_f(P), *_grid_segments(grid, core), _f(W), out)
+    return np.swapaxes(out, 2, 3)
+
+
+def _grid_segments(grid: np.ndarray, core: float):
+    """A corner grid's segments, each once, as the kernels take them: starts and vectors (3, m),
+    core terms (m,), the spanwise (i, j + 1) -> (i, j) row by row and then the streamwise (i, j)
+    -> (i + 1, j) (a ring (i, j) is span (i, j) + stream (i, j) - span (i + 1, j) - stream (i,
+    j + 1)); and the grid's rings (rows, cols)."""
+    g = _f(grid)
+    A = np.concatenate([g[:, 1:].reshape(-1, 3), g[:-1].reshape(-1, 3)])
+    B = np.concatenate([g[:, :-1].reshape(-1, 3), g[1:].reshape(-1, 3)])
+    R0 = B - A
+    return _f(A.T), _f(R0.T), core ** 2 * np.einsum("mk,mk->m", R0, R0), g.shape[0] - 1, g.shape[1] - 1
 
 
 def _f(x):
     return np.ascontiguousarray(x, dtype=float)
 
 
-@numba.njit(cache=True, inline="always")
-def _law(px, py, pz, ax, ay, az, bx, by, bz, core2):
-    """The module docstring's law at unit circulation: (u, v, w); zero for a segment of no
-    length and at its end points."""
-    r1x, r1y, r1z = px - ax, py - ay, pz - az
-    r2x, r2y, r2z = px - bx, py - by, pz - bz
-    r0x, r0y, r0z = bx - ax, by - ay, bz - az
-    cx, cy, cz = r1y * r2z - r1z * r2y, r1z * r2x - r1x * r2z, r1x * r2y - r1y * r2x
-    L2 = r0x * r0x + r0y * r0y + r0z * r0z
-    n1 = np.sqrt(r1x * r1x + r1y * r1y + r1z * r1z)
-    n2 = np.sqrt(r2x * r2x + r2y * r2y + r2z * r2z)
-    if L2 == 0.0 or n1 == 0.0 or n2 == 0.0:
-        return 0.0, 0.0, 0.0
-    c2 = cx * cx + cy * cy + cz * cz + core2 * L2
-    dot = (r0x * (r1x / n1 - r2x / n2) + r0y * (r1y / n1 - r2y / n2) + r0z * (r1z / n1 - r2z / n2))
-    k = dot / (4.0 * np.pi * c2)
-    return k * cx, k * cy, k * cz
-
-
-@numba.njit(cache=True)
-def _velocity(P, A, B, G, core2, out):
-    for i in range(P.shape[0]):
+@numba.njit(cache=True, fastmath=True, parallel=True)
+def _velocity(P, A, R0, C2, G, out):
+    """The direct sum, laid out for the compiler to vectorise over the segments: their starts A
+    and vectors R0 (3, m), core terms C2 = core^2 |R0|^2 (m,) and G / (4 pi) (m,), every
+    segment of some length (an end point's own term is zero: its r x r0 is)."""
+    m = A.shape[1]
+    for i in numba.prange(P.shape[0]):
+        px, py, pz = P[i, 0], P[i, 1], P[i, 2]
         u = v = w = 0.0
-        for j in range(A.shape[0]):
-            if G[j] != 0.0:
-                a, b, c = _law(P[i, 0], P[i, 1], P[i, 2], A[j, 0], A[j, 1], A[j, 2], B[j, 0], B[j, 1], B[j, 2],
-                               core2)
-                u += G[j] * a
-                v += G[j] * b
-                w += G[j] * c
+        for j in range(m):
+            r1x, r1y, r1z = px - A[0, j], py - A[1, j], pz - A[2, j]
+            r0x, r0y, r0z = R0[0, j], R0[1, j], R0[2, j]
+            r2x, r2y, r2z = r1x - r0x, r1y - r0y, r1z - r0z
+            cx, cy, cz = r1y * r2z - r1z * r2y, r1z * r2x - r1x * r2z, r1x * r2y - r1y * r2x
+            s1 = r1x * r1x + r1y * r1y + r1z * r1z
+            s2 = r2x * r2x + r2y * r2y + r2z * r2z
+            i1 = 1.0 / np.sqrt(s1) if s1 > 0.0 else 0.0
+            i2 = 1.0 / np.sqrt(s2) if s2 > 0.0 else 0.0
+            dot = r0x * (r1x * i1 - r2x * i2) + r0y * (r1y * i1 - r2y * i2) + r0z * (r1z * i1 - r2z * i2)
+            k = G[j] * dot / (cx * cx + cy * cy + cz * cz + C2[j])
+            u += k * cx
+            v += k * cy
+            w += k * cz
         out[i, 0], out[i, 1], out[i, 2] = u, v, w
 
 
-@numba.njit(cache=True)
-def _unit(P, A, B, core2, out):
-    for i in range(P.shape[0]):
-        for j in range(A.shape[0]):
-            out[i, j, 0], out[i, j, 1], out[i, j, 2] = _law(P[i, 0], P[i, 1], P[i, 2], A[j, 0], A[j, 1], A[j, 2],
-                                                           B[j, 0], B[j, 1], B[j, 2], core2)
+@numba.njit(cache=True, fastmath=True, inline="always")
+def _unit(px, py, pz, A, R0, C2, out):
+    """The unit-circulation velocities at (px, py, pz) of segments (starts A, vectors R0 (3, m),
+    C2 = core^2 |R0|^2) into out (3, m); zero for a segment of no length and at its ends."""
+    for j in range(A.shape[1]):
+        r1x, r1y, r1z = px - A[0, j], py - A[1, j], pz - A[2, j]
+        r0x, r0y, r0z = R0[0, j], R0[1, j], R0[2, j]
+        r2x, r2y, r2z = r1x - r0x, r1y - r0y, r1z - r0z
+        cx, cy, cz = r1y * r2z - r1z * r2y, r1z * r2x - r1x * r2z, r1x * r2y - r1y * r2x
+        s1 = r1x * r1x + r1y * r1y + r1z * r1z
+        s2 = r2x * r2x + r2y * r2y + r2z * r2z
+        i1 = 1.0 / np.sqrt(s1) if s1 > 0.0 else 0.0
+        i2 = 1.0 / np.sqrt(s2) if s2 > 0.0 else 0.0
+        dot = r0x * (r1x * i1 - r2x * i2) + r0y * (r1y * i1 - r2y * i2) + r0z * (r1z * i1 - r2z * i2)
+        c2 = cx * cx + cy * cy + cz * cz + C2[j]
+        k = dot / (4.0 * np.pi * c2) if c2 > 0.0 else 0.0
+        out[0, j], out[1, j], out[2, j] = k * cx, k * cy, k * cz
+
+
+@numba.njit(cache=True, fastmath=True, parallel=True)
+def _rings(P, A, R0, C2, R, C, W, out):
+    """Each point's unit-circulation velocities of a corner grid's segments (`_grid_segments`),
+    as its rings': out (n, 3, rows, cols) with W of no rows, else their weighted sums down each
+    column, out (len(W), n, 3, cols)."""
+    ns = (R + 1) * C
+    for p in numba.prange(P.shape[0]):
+        u = np.empty((3, A.shape[1]))
+        _unit(P[p, 0], P[p, 1], P[p, 2], A, R0, C2, u)
+        for k in range(3):
+            for i in range(R):
+                for j in range(C):
+                    v = u[k, i * C + j] + u[k, ns + i * (C + 1) + j] - u[k, (i + 1) * C + j] - u[k, ns + i * (C + 1) + j + 1]
+                    if W.shape[0] == 0:
+                        out[p, k, i, j] = v
+                    else:
+                        for a in range(W.shape[0]):
+                            out[a, p, k, j] += W[a, i] * v

@@ -122,10 +122,10 @@ class Stream3D:
         A, B = lat.ring_segments(self.body["rings"])                 # (nc, ns, 4, 3)
         self.ring_A, self.ring_B = A.reshape(-1, 3), B.reshape(-1, 3)
         P = self.body["collocation"].reshape(-1, 3)
-        u = lat.unit_velocity(P, self.ring_A, self.ring_B, self.core).reshape(len(P), nc * ns, 4, 3).sum(axis=2)
+        u = lat.ring_velocity(P, self.body["rings"], self.core).reshape(len(P), nc * ns, 3)
         self.A = u[..., 1]                                            # normal = y in the fin frame
         self.segments = self._bound_segments()
-        self.seg_unit = lat.unit_velocity(self.seg_at, self.ring_A, self.ring_B, self.core).reshape(len(self.seg_at), nc * ns, 4, 3).sum(axis=2)
+        self.seg_unit = lat.ring_velocity(self.seg_at, self.body["rings"], self.core).reshape(len(self.seg_at), nc * ns, 3)
         N = nc * ns
         idx = np.arange(N).reshape(nc, ns)
         self.te = idx[-1]                                             # the trailing-edge rings
@@ -239,6 +239,15 @@ class Stream3D:
         tA, tB = P[:-1].reshape(-1, 3), P[1:].reshape(-1, 3)
         return (np.vstack([sA, tA]), np.vstack([sB, tB]), np.concatenate([span.ravel(), stream.ravel()]))
 
+    def newest_velocity(self, X: np.ndarray, te: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The newest stretch's velocity at world points X (p, 3), the trailing edge at te: per
+        unit circulation of each trailing-edge ring (p, ns, 3), and the last row's part (p, 3)
+        (its rings at (1 - k) G_te + k G_last, k = 0, 1 / sub, ...)."""
+        k = np.arange(self.sub) / self.sub
+        u_new, u_last = lat.column_velocity(X, self._newest(te), self.core, np.stack([1 - k, k]))
+        G_last = self.wake_G[0] if len(self.wake_G) else np.zeros(self.ns)
+        return u_new, np.einsum("pjk,j->pk", u_last, G_last)
+
     def wake_velocity(self, X: np.ndarray, te: np.ndarray) -> np.ndarray:
         """The stored wake's velocity at world points X, the trailing edge at te."""
         A, B, G = self._wake_segments(te)
@@ -263,14 +272,8 @@ class Stream3D:
         mids = self.world(self.seg_at, t)
         te_now = self.world(self.body["rings"][-1], t)
         vw = self.wake_velocity(np.vstack([Xk, mids]), te_now)
-        wa, wb = lat.ring_segments(self._newest(te_now))               # (sub, ns, 4, 3)
         nk = len(Xk)
-        uw = lat.unit_velocity(np.vstack([Xk, mids]), wa.reshape(-1, 3), wb.reshape(-1, 3), self.core)
-        uw = uw.reshape(len(uw), self.sub, self.ns, 4, 3).sum(axis=3)  # the newest stretch's rings, unit strengths
-        k = np.arange(self.sub) / self.sub                            # ring k: (1 - k) G_te + k G_last
-        G_last = self.wake_G[0] if len(self.wake_G) else np.zeros(self.ns)
-        u_new = np.einsum("psjk,s->pjk", uw, 1 - k)
-        v_last = np.einsum("psjk,s,j->pk", uw, k, G_last)
+        u_new, v_last = self.newest_velocity(np.vstack([Xk, mids]), te_now)
         uw, uw_mids = u_new[:nk], u_new[nk:]
         vw = vw + v_last
         Q = np.array([U, 0.0, 0.0]) - self._velocity(Xk, t) + vw[:nk]
@@ -434,12 +437,13 @@ def steady(lattice: Lattice, alpha: float, U: float = 1.0, rho: float = 1.0, wak
     _, R, _, _ = s.frame(0.0)
     te = s.world(s.body["rings"][-1], 0.0)
     c = float(np.max(lattice.rings[-1, :, 0] - lattice.leading[:, 0]))
-    wa, wb = lat.ring_segments(np.stack([te, te + np.array([wake * c, 0.0, 0.0])]))
+    horseshoes = np.stack([te, te + np.array([wake * c, 0.0, 0.0])])
+    wa, wb = lat.ring_segments(horseshoes)
     wa, wb = wa.reshape(-1, 3), wb.reshape(-1, 3)
     Xk = s.world(s.body["collocation"].reshape(-1, 3), 0.0)
     nrm = R[:, 1]
     Aeff = s.A.copy()
-    Aeff[:, s.te] += lat.unit_velocity(Xk, wa, wb, s.core).reshape(len(Xk), s.ns, 4, 3).sum(axis=2) @ nrm
+    Aeff[:, s.te] += lat.ring_velocity(Xk, horseshoes, s.core)[:, 0] @ nrm
     G = np.linalg.solve(Aeff, -np.full(len(Xk), U * nrm[0]))
     a, b = s.world(s.segments[0], 0.0), s.world(s.segments[1], 0.0)
     at = s.world(s.seg_at, 0.0)
