@@ -26,12 +26,14 @@ test: $(STAMP)
 
 ## The seed study: every case's modal and dynamic analysis in the pool and its swim in a
 ## stream (with the linear structure and with large deflection), each fin's cruising speed with the
-## shipped swimmer, the swim studies of one layup of each family over the kick frequency, then the report.
+## shipped swimmer at the seed kick and over the kick frequency, the swim studies of one layup of each family
+## over the kick frequency, then the report.
 study: report/README.md
 
 results: $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(CASES:%=results/cruise/%.h5)
 
 SWIM_STUDIES := studies/A-5L-swim studies/B-5L-swim
+CRUISE_STUDIES := $(CASES:%=studies/%-cruise)
 
 # A case is rerun when its config, the base config or the code changed.
 results/%.h5: configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
@@ -51,11 +53,18 @@ studies/%-swim/designs.csv: configs/studies/%-swim.yaml configs/%.yaml configs/b
 	rm -rf studies/$*-swim
 	$(BIN)/fin sweep $< -o studies/$*-swim
 
-report/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(CASES:%=results/cruise/%.h5) $(SWIM_STUDIES:%=%/designs.csv) | $(STAMP)
-	$(BIN)/fin report $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(CASES:%=results/cruise/%.h5) $(SWIM_STUDIES) -o report
+# Each fin's cruise over the kick frequency: the report's speed against frequency with the
+# iso-power curves, and the layups ranked at one ankle power.
+studies/%-cruise/designs.csv: configs/studies/%-cruise.yaml configs/%.yaml configs/base.yaml configs/swimmer.yaml $(SRC) | $(STAMP)
+	rm -rf studies/$*-cruise
+	$(BIN)/fin sweep $< -o studies/$*-cruise
 
-## The seed layups in 3D (configs/3d): wet modes, 10 s dynamics and the swim, the efficiency map
-## of A-4L over speed and kick frequency, then a report beside the 2D ones.
+report/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(CASES:%=results/cruise/%.h5) $(SWIM_STUDIES:%=%/designs.csv) $(CRUISE_STUDIES:%=%/designs.csv) | $(STAMP)
+	$(BIN)/fin report $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(CASES:%=results/cruise/%.h5) $(SWIM_STUDIES) $(CRUISE_STUDIES) -o report
+
+## The seed layups in 3D (configs/3d): wet modes, 10 s dynamics, the swim (small and large deflection)
+## and the cruise with the shipped swimmer, the efficiency map of A-4L over speed and kick frequency,
+## then a report beside the 2D ones.
 study-3d: report-3d/README.md
 
 SRC3D  := $(SRC) $(wildcard fincli/plate/*.py)
@@ -69,12 +78,15 @@ results/3d/%-3d.h5: configs/3d/%.yaml configs/3d/base.yaml $(SRC3D) | $(STAMP)
 results/3d/large/%-3d.h5: configs/3d/%.yaml configs/3d/base.yaml $(SRC3D) | $(STAMP)
 	$(BIN)/fin swim $< --deflection large -o $@
 
+results/3d/cruise/%-3d.h5: configs/3d/%.yaml configs/3d/base.yaml configs/swimmer.yaml $(SRC3D) | $(STAMP)
+	$(BIN)/fin swim $< --self-propelled -o $@
+
 $(MAP3D)/designs.csv: configs/studies/A-4L-3d-swim-map.yaml configs/3d/A-4L.yaml configs/3d/base.yaml $(SRC3D) | $(STAMP)
 	rm -rf $(MAP3D)
 	$(BIN)/fin sweep $< -o $(MAP3D)
 
-report-3d/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) $(CASES:%=results/3d/large/%-3d.h5) $(SWIM_STUDIES:%=%/designs.csv) $(MAP3D)/designs.csv | $(STAMP)
-	$(BIN)/fin report $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) $(CASES:%=results/3d/large/%-3d.h5) $(SWIM_STUDIES) $(MAP3D) -o report-3d
+report-3d/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) $(CASES:%=results/3d/large/%-3d.h5) $(CASES:%=results/3d/cruise/%-3d.h5) $(SWIM_STUDIES:%=%/designs.csv) $(MAP3D)/designs.csv | $(STAMP)
+	$(BIN)/fin report $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) $(CASES:%=results/3d/large/%-3d.h5) $(CASES:%=results/3d/cruise/%-3d.h5) $(SWIM_STUDIES) $(MAP3D) -o report-3d
 
 ## Phase timings of the solvers, the reduced dynamic solver against the full one, a fit, a sweep, the 3D plate and pool, the swim.
 bench: $(STAMP)

@@ -10,6 +10,7 @@ per-cycle summary.
 
 from __future__ import annotations
 
+import math
 import re
 from importlib import resources
 from pathlib import Path
@@ -468,7 +469,7 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
     out = Path(out_dir)
     studies = [Path(p) for p in paths if is_study(Path(p))]
     every = [ResultCase(p) for p in paths if not is_study(Path(p))]
-    if not every:
+    if not every and not studies:
         raise ResultError("no result files given")
     cases = [c for c in every if c.modal or c.dynamic or (_deflection(c) == "small" and not _self_propelled(c))] or every
     # (the large swims and the self-propelled ones aside: the Swimming section takes them)
@@ -680,7 +681,7 @@ def study_swim_curves(study: Path) -> dict | None:
     """C_T, C_P and efficiency against Strouhal from a study with analyses [swim] that varies one
     key (each design's speed, reference area and water from its case file)."""
     got = _swim_designs(study)
-    if got is None or all(k in got[0].columns for k in MAP_KEYS):
+    if got is None or all(k in got[0].columns for k in MAP_KEYS) or "speed" in got[0].columns:
         return None
     t, cfgs, info = got
     ct, st, eta = [], [], []
@@ -698,7 +699,7 @@ def study_swim_map(study: Path) -> dict | None:
     """Efficiency and net thrust over speed x kick frequency from a swim study that varies both
     (`MAP_KEYS`), or None."""
     got = _swim_designs(study)
-    if got is None or not all(k in got[0].columns for k in MAP_KEYS):
+    if got is None or not all(k in got[0].columns for k in MAP_KEYS) or "speed" in got[0].columns:
         return None
     t, cfgs, info = got
     U = np.unique(t[MAP_KEYS[0]].astype(float))
@@ -819,6 +820,106 @@ def cruise_table(group: list[ResultCase]) -> list[str]:
     return lines
 
 
+KICK_FREQUENCY = "swim.kinematics.frequency"
+
+
+def study_cruise_curve(study: Path) -> dict | None:
+    """The cruise against the kick's frequency from a self-propelled swim study that varies it
+    (the `configs/studies/*-cruise.yaml`): frequency f [Hz], speed U [m/s], the ankle's mean
+    power P (the whole fin's) [W] and the cost of transport [J/m], sorted by f; or None."""
+    got = _swim_designs(study)
+    if got is None or "speed" not in got[0].columns or KICK_FREQUENCY not in got[0].columns:
+        return None
+    t, cfgs, info = got
+    if len(t) < 2:
+        return None
+    f = t[KICK_FREQUENCY].astype(float).to_numpy()
+    U, cot = t["speed"].astype(float).to_numpy(), t["cost_of_transport"].astype(float).to_numpy()
+    o = np.argsort(f)
+    mass = (cfgs[0].get("swimmer") or {}).get("mass") if cfgs else None
+    return {"name": Path(info.get("base", study.name)).stem, "study": study.name, "f": f[o], "U": U[o],
+            "P": (cot * U)[o], "cot": cot[o], "mass": mass}
+
+
+def at_power(cv: dict, power: float) -> dict | None:
+    """A cruise curve at an ankle power [W]: the frequency, speed and cost there, interpolated
+    linearly in log P between the two sweep points that bracket it (U ~ P^(1/3), f ~ P^(1/3)
+    where the thrust and the power follow f^2 and f^3), or None where the curve's power does not
+    rise with the frequency or does not reach the power."""
+    P = cv["P"]
+    if len(P) < 2 or not np.all(np.diff(P) > 0) or not P[0] <= power <= P[-1]:
+        return None
+    x = np.log(P)
+    f, U = (float(np.exp(np.interp(np.log(power), x, np.log(cv[k])))) for k in ("f", "U"))
+    return {"f": f, "U": U, "cot": power / U, "distance_per_kick": U / f}
+
+
+def _round2(x: float) -> float:
+    return float(f"{x:.2g}")
+
+
+def power_levels(curves: list[dict], n: int = 5) -> tuple[float, list[float]]:
+    """The power every curve reaches, at which the layups are ranked (the geometric middle of
+    their common range, to two figures; NaN when they share none), and n iso-power levels
+    across the range any of them reaches (to two figures)."""
+    lo = max(float(cv["P"].min()) for cv in curves)
+    hi = min(float(cv["P"].max()) for cv in curves)
+    low, high = min(float(cv["P"].min()) for cv in curves), max(float(cv["P"].max()) for cv in curves)
+    levels = sorted({_round2(p) for p in np.geomspace(low, high, n + 2)[1:-1]})
+    if not lo < hi:
+        return math.nan, levels
+    mid = _round2(math.sqrt(lo * hi))
+    return (mid if lo <= mid <= hi else math.sqrt(lo * hi)), levels
+
+
+def figure_cruise_curves(curves: list[dict], levels: list[float], out: Path) -> str:
+    """The cruising speed against the kick's frequency, a line a layup, and the iso-power
+    curves across the layups (each through every layup's point at that ankle power)."""
+    plt = _mpl()
+    fig, ax = plt.subplots(figsize=(7, 4.6), constrained_layout=True)
+    for cv in curves:
+        ax.plot(cv["f"], cv["U"], "o-", ms=4, label=cv["name"])
+    for p in levels:
+        pts = sorted((q["f"], q["U"]) for q in (at_power(cv, p) for cv in curves) if q)
+        if pts:
+            x, y = np.array(pts).T
+            ax.plot(x, y, "--", color="0.45", lw=0.9, marker="x" if len(pts) == 1 else None, ms=5)
+            ax.annotate(f"{p:g} W", (x[-1], y[-1]), textcoords="offset points", xytext=(4, -3), fontsize=7,
+                        color="0.35")
+    ax.set_xlabel("kick frequency f [Hz] (the seed kick's amplitudes and phase)")
+    ax.set_ylabel("cruising speed U [m/s]")
+    ax.set_title("Speed against kick frequency; dashed: the same ankle power (W) across the layups", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    name = "cruise_frequency.png"
+    _save(fig, out / name)
+    return name
+
+
+def cruise_curves_part(curves: list[dict], out: Path) -> list[str]:
+    """The cruise sweeps: the speed against the kick frequency with the iso-power curves, and the
+    layups ranked by the speed each gives at one ankle power."""
+    power, levels = power_levels(curves)
+    lines = ["The same swimmer over the kick's frequency (the sweeps " + ", ".join(f"`{cv['study']}`" for cv in curves)
+             + ": the seed kick's amplitudes and phase, each point a self-propelled swim):", "",
+             f"![speed against kick frequency]({figure_cruise_curves(curves, levels, out)})", ""]
+    if not math.isfinite(power):
+        return lines + ["The sweeps share no range of ankle power: no ranking at one power.", ""]
+    rows = sorted(((cv, at_power(cv, power)) for cv in curves), key=lambda r: -r[1]["U"] if r[1] else math.inf)
+    lines += [f"By the speed at one ankle power, {power:g} W (each sweep interpolated in log P between the two "
+              "frequencies that bracket it):", "",
+              "| rank | case | speed [m/s] | kick [Hz] | distance a kick [m] | cost [J/m] | cost [J/(kg m)] |",
+              "|---|---|---|---|---|---|---|"]
+    for i, (cv, q) in enumerate(rows):
+        if q is None:
+            lines.append(f"| | {cv['name']} | (its sweep's power does not rise steadily through {power:g} W) | | | | |")
+            continue
+        per_kg = f"{q['cot'] / cv['mass']:.3g}" if cv.get("mass") else ""
+        lines.append(f"| {i + 1} | {cv['name']} | {q['U']:.3f} | {q['f']:.3g} | {q['distance_per_kick']:.3g} | "
+                     f"{q['cot']:.3g} | {per_kg} |")
+    return lines + [""]
+
+
 def _layup(c: ResultCase) -> str:
     return c.name[:-3] if c.name.endswith("-3d") else c.name
 
@@ -928,7 +1029,8 @@ def swimming_section(cases: list[ResultCase], studies: list[Path], out: Path) ->
     sw = [c for c in cases if c.swim is not None and _deflection(c) == "small" and c not in cruise] or large
     curves = [cv for cv in (study_swim_curves(p) for p in studies) if cv]
     maps = [mp for mp in (study_swim_map(p) for p in studies) if mp]
-    if not sw and not curves and not maps and not cruise:
+    cruising = [cv for cv in (study_cruise_curve(p) for p in studies) if cv]
+    if not sw and not curves and not maps and not cruise and not cruising:
         return []
     lines = ["## Swimming", ""]
     if sw:
@@ -956,6 +1058,8 @@ def swimming_section(cases: list[ResultCase], studies: list[Path], out: Path) ->
         group = [c for c in cruise if c.model == model]
         if group:
             lines += [f"### {title}", ""] + cruise_table(group)
+    if cruising:
+        lines += (["### The swimmer over the kick's frequency", ""] if not cruise else []) + cruise_curves_part(cruising, out)
     if curves:
         lines += ["C_T and efficiency against the Strouhal number over a sweep of kick frequencies (the swim studies "
                   + ", ".join(f"`{cv['name']}`" for cv in curves) + "):", "",

@@ -41,17 +41,19 @@ def test_empty_pool_modes_match_the_formula(tmp_path):
 @pytest.mark.xdist_group("disk")     # one worker solves the fine disk for both
 def test_disk_added_mass_within_two_percent(disk_added_mass):
     """A rigid disk, a = 0.1 m, broadside in a 1 m cube: within 2 % of 8 rho a^3 / 3, and closer
-    as the outline's elements shrink. The P1 jump falls to zero over the last element at the
-    outline, so the discrete disk is a strip ~ h_edge / 2 smaller: the error is negative and
-    linear in h_edge (bench/pool3d.py: -2.7, -1.6, -1.1 % at h_edge = a / 64, a / 128, a / 256,
-    Richardson limit -0.5 %, of which the 64-gon's area is -0.24 %)."""
+    than on the coarser outline of the next test (h_edge a / 64, graded twice as steeply: -4.3 %).
+    The P1 jump falls to zero over the last element at the outline, so the discrete disk is a
+    strip ~ h_edge / 2 smaller: the error is negative and linear in h_edge (bench/pool3d.py: -2.7,
+    -1.6, -1.1 % at h_edge = a / 64, a / 128, a / 256 with this grading, Richardson limit -0.5 %,
+    of which the 64-gon's area is -0.24 %)."""
     exact = ref.disk_added_mass(0.1)
-    coarse = disk_added_mass(fin_size=0.025, edge_refine=16, edge_slope=0.1) / exact - 1
+    coarse = disk_added_mass(box=1.0, fin_size=0.025, edge_refine=16, edge_slope=0.2) / exact - 1
     fine = disk_added_mass(fin_size=0.025, edge_refine=32, edge_slope=0.1) / exact - 1
     assert -0.02 < fine < 0, fine
     assert coarse < fine, (coarse, fine)
 
 
+@pytest.mark.xdist_group("disk")     # its 1 m cube is the test above's coarse disk
 def test_disk_added_mass_converges_as_the_pool_grows(disk_added_mass):
     """The same disk (a coarser mesh) in cubes of 0.6, 1, 2 m: the walls' effect, which falls
     off as (a / distance)^3, shrinks: each change is less than a quarter of the one before."""

@@ -198,3 +198,61 @@ def test_the_shipped_swimmer_is_taken_by_file(tmp_path):
     own.write_text(f"extends: {root / 'configs' / 'A-5L.yaml'}\nswimmer: nobody.yaml\n")
     with pytest.raises(ConfigError, match="swimmer.*nobody.yaml"):
         load_case(own)
+
+
+def _cruise_study(d, name: str, k: float, c: float, freqs) -> None:
+    """A self-propelled sweep's folder as `fin sweep` writes it, for a fin whose ankle power is
+    k f^3 [W] and whose cruise is c f [m/s] at kick frequency f."""
+    import yaml
+
+    d.mkdir()
+    (d / "cases").mkdir()
+    rows = ["id,status,swim.speed,swim.kinematics.frequency,swim_thrust,swim_net_thrust,swim_power,swim_efficiency,"
+            "strouhal,swim_tip_peak,speed,cost_of_transport,distance_per_kick,flags"]
+    for i, f in enumerate(freqs):
+        U, P = c * f, k * f ** 3
+        rows.append(f"{i},ok,self-propelled,{f},10,8,{P},0.7,0.3,0.1,{U},{P / U},{U / f},")
+        (d / "cases" / f"{i}.yaml").write_text(yaml.safe_dump({"name": f"{name}-d{i}", "swimmer": {"mass": 75.0}}))
+    (d / "designs.csv").write_text("\n".join(rows) + "\n")
+    (d / "study.yaml").write_text(yaml.safe_dump({"base": f"../{name}.yaml"}))
+
+
+def test_cruise_sweeps_rank_the_fins_at_one_power(tmp_path):
+    """The shipped cruise sweeps are self-propelled studies (their designs give speed, cost and
+    distance a kick), and `fin report` on such sweeps draws speed against kick frequency with
+    the iso-power curves and ranks the fins by the speed each gives at one ankle power: for fins
+    whose power is k f^3 and cruise c f, the speed there is c (P / k)^(1/3), which the log-P
+    interpolation between sweep points gives exactly."""
+    from pathlib import Path
+
+    from fincli import report
+    from fincli.study.spec import load_study
+
+    root = Path(__file__).resolve().parents[1]
+    st = load_study(root / "configs" / "studies" / "A-5L-cruise.yaml")
+    assert st.self_propelled and {"speed", "cost_of_transport", "distance_per_kick"} <= set(st.metrics)
+    assert not load_study(root / "configs" / "studies" / "A-5L-swim.yaml").self_propelled
+    fins = {"X-3L": (400.0, 4.0), "Y-3L": (900.0, 4.5)}
+    freqs = [0.15, 0.2, 0.25, 0.3, 0.35]
+    for name, (k, c) in fins.items():
+        _cruise_study(tmp_path / f"{name}-cruise", name, k, c, freqs)
+    curves = [report.study_cruise_curve(tmp_path / f"{n}-cruise") for n in fins]
+    power, levels = report.power_levels(curves)
+    lo, hi = 900.0 * 0.15 ** 3, 400.0 * 0.35 ** 3                # the range both fins reach
+    assert lo <= power <= hi and len(levels) == 5
+    assert 400.0 * 0.15 ** 3 < min(levels) and max(levels) < 900.0 * 0.35 ** 3       # within what either reaches
+    for cv, (k, c) in zip(curves, fins.values()):
+        q = report.at_power(cv, power)
+        assert q["U"] == pytest.approx(c * (power / k) ** (1 / 3), rel=1e-12)
+        assert q["f"] == pytest.approx((power / k) ** (1 / 3), rel=1e-12)
+        assert report.at_power(cv, 2 * 400.0 * 0.35 ** 3 + 900.0) is None      # beyond the sweep
+    r = fin("report", *[tmp_path / f"{n}-cruise" for n in fins], "-o", tmp_path / "rep")
+    assert r.returncode == 0, r.stderr
+    text = (tmp_path / "rep" / "README.md").read_text()
+    assert "![speed against kick frequency](cruise_frequency.png)" in text
+    assert (tmp_path / "rep" / "cruise_frequency.png").stat().st_size > 10_000
+    assert f"By the speed at one ankle power, {power:g} W" in text
+    ranked = [line.split("|")[2].strip() for line in text.splitlines() if line.startswith(("| 1 |", "| 2 |"))]
+    speeds = {n: c * (power / k) ** (1 / 3) for n, (k, c) in fins.items()}
+    assert ranked == sorted(speeds, key=lambda n: -speeds[n])
+    assert "C_T and efficiency against St" not in text                # a cruise sweep is no C_T curve

@@ -78,6 +78,15 @@ class Study:
     keys: list = field(default_factory=list)   # the varied keys, in the file's order
 
     @property
+    def self_propelled(self) -> bool:
+        """Every design's swim self-propelled: the base's `swim.speed`, or the study's `vary`
+        setting it to self-propelled alone (`swim.speed: [self-propelled]`)."""
+        v = self.vary.get("swim.speed")
+        if v is not None:
+            return v.choices is not None and all(c == "self-propelled" for c in v.choices)
+        return self.base.swim.self_propelled
+
+    @property
     def metrics(self) -> tuple:
         """The metrics the analyses give (mass always)."""
         out = ["mass"]
@@ -87,7 +96,7 @@ class Study:
             out += ["thrust_mean", "lift_rms", "moment_rms", "tip_peak"]
         if "swim" in self.analyses:
             out += ["swim_thrust", "swim_net_thrust", "swim_power", "swim_efficiency", "strouhal", "swim_tip_peak"]
-            if self.base.swim.self_propelled:
+            if self.self_propelled:
                 out += ["speed", "cost_of_transport", "distance_per_kick"]
         return tuple(out)
 
