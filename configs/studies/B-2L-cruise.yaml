@@ -2,10 +2,10 @@
 # (swim.speed: self-propelled), the seed kick's frequency swept from 0.15 to 0.35 Hz with its
 # amplitudes and phase kept: speed, ankle power and cost of transport against the kick frequency
 # (the report's "The swimmer" section: speed against frequency with the iso-power curves, and
-# the layups ranked at one ankle power). About a minute on two cores.
+# the layups ranked at one ankle power). About 35 s on two cores.
 #   fin sweep configs/studies/B-2L-cruise.yaml -o studies/B-2L-cruise
 base: ../B-2L.yaml
 vary:
   swim.speed: [self-propelled]
-  swim.kinematics.frequency: {from: 0.15, to: 0.35, num: 5}
+  swim.kinematics.frequency: {from: 0.15, to: 0.35, num: 4}
 analyses: [swim]
