@@ -98,6 +98,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/pool3d.py
 	$(BIN)/python bench/swim.py
 	$(BIN)/python bench/swim3d.py
+	$(BIN)/python bench/wake.py
 	$(BIN)/python bench/large.py
 
 clean:

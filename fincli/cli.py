@@ -698,3 +698,29 @@ def show(result: Path = typer.Argument(..., help="Result file (HDF5).")):
 
         typer.echo(describe(result))
 
+
+
+def run() -> None:
+    """The `fin` command: the app, with a command line it cannot parse (an unknown option, a
+    value that is not a number, a missing file name) said in one line, exit 2, in place of
+    click's framed message."""
+    try:                                     # typer carries its own click from 0.25 on
+        from typer._click import exceptions as cx
+        from typer.exceptions import Abort
+    except ImportError:                      # pragma: no cover
+        from click import exceptions as cx
+        from click.exceptions import Abort
+
+    try:
+        code = app(prog_name="fin", standalone_mode=False)
+    except cx.NoArgsIsHelpError:             # `fin` alone: the help, which typer has printed
+        code = 0
+    except cx.UsageError as e:
+        where = e.ctx.command_path if e.ctx is not None else "fin"
+        hint = f" (see '{where} --help')" if e.ctx is not None else ""
+        typer.echo(f"error: {where}: {' '.join(e.format_message().split())}{hint}", err=True)
+        code = 2
+    except Abort:
+        typer.echo("Aborted!", err=True)
+        code = 1
+    sys.exit(code if isinstance(code, int) else 0)

@@ -297,12 +297,20 @@ def test_every_key_fin_validate_prints_is_documented(config):
 
 
 def test_a_bad_option_is_named_and_a_thickness_in_mm_is_the_thickness(tmp_path):
-    """`--speed 0` is the option's fault, not the file's: the line names --speed; plies 5.8 m
+    """`--speed 0` is the option's fault, not the file's: the line names --speed; a value that is
+    no number (`--speed 1m/s`), an unknown option or a missing config is one line naming the
+    command, not click's framed box; plies 5.8 m
     thick (mm for m) that do not fit the pool are named by their thickness, not by fin.root,
     even in `fin static`; one line, exit 2, no file."""
     r = fin("swim", ROOT / "configs" / "A-5L.yaml", "--speed", 0, "-o", tmp_path / "s.h5")
     assert r.returncode == 2 and "the command line: --speed (swim.speed): must be > 0" in r.stderr, r.stderr
     assert str(ROOT / "configs" / "A-5L.yaml") not in r.stderr and not (tmp_path / "s.h5").exists()
+    for args, words in ((("--speed", "1m/s"), "Invalid value for '--speed'"), (("--bogus",), "No such option: --bogus"),
+                        ((), None)):
+        r = fin("swim", *((ROOT / "configs" / "A-5L.yaml",) if args else ()), *args, "-o", tmp_path / "s.h5")
+        assert r.returncode == 2 and r.stderr.startswith("error: fin swim: ") and r.stderr.count("\n") == 1, r.stderr
+        assert (words or "Missing argument 'config'") in r.stderr and "fin swim --help" in r.stderr
+        assert not (tmp_path / "s.h5").exists()
     cfg = tmp_path / "thick.yaml"
     cfg.write_text(f"extends: {ROOT / 'configs' / 'A-3L.yaml'}\nfin: {{thickness: 5.8}}\n")
     r = fin("static", cfg, "-o", tmp_path / "t.h5")

@@ -108,6 +108,7 @@ class Stream3D:
     merge_after: int = 16          # a wake row of d steps merges with the next older of d steps
                                    # once it is merge_after * d steps old (0: never)
     n: int = 0
+    solver: "StepSolver" = field(default_factory=lambda: StepSolver())
     q: list = field(default_factory=list)
     qd: list = field(default_factory=list)
     G: list = field(default_factory=list)
@@ -309,7 +310,7 @@ class Stream3D:
         M[m:, :m] = -(st.W_k * bq + Qx[:, None] * st.Wx_k + Qz[:, None] * st.Wz_k)
         M[m:, m:] = Aeff
         r[m:] = -Qn + st.W_k @ rq
-        x = np.linalg.solve(M, r)
+        x = self.solver.solve(M, r)
         q, G = x[:m], x[m:]
         qd = bq * q + rq
         dG = bg * G + rg
@@ -401,6 +402,52 @@ class Stream3D:
         te = self.world(self.body["rings"][-1], t)
         v = self.wake_velocity(P, te) + lat.velocity(P, A, B, np.repeat(self.G[-1], 4), self.core)
         self.wake_pts = (P + self.dt * (v + np.array([self.U, 0.0, 0.0]))).reshape(self.wake_pts.shape)
+
+
+ITERATIVE_FROM = 600    # unknowns from which a step's system is solved by GMRES on a kept LU
+GMRES_RTOL = 1e-13      # its residual, relative to the right-hand side's
+REFACTOR_AFTER = 12     # GMRES iterations past which the LU is made anew (of the step's matrix)
+
+
+class StepSolver:
+    """A step's dense system M x = r. Small ones by LU each step; from ITERATIVE_FROM unknowns by
+    GMRES preconditioned with the LU of an earlier step's matrix, which changes little from step
+    to step (only the newest wake stretch's pull on the trailing-edge rings' columns, and the
+    plate's rows with the stream along it): a few solves with the kept factors (O(n^2) each)
+    in place of a factorisation (O(n^3)); the LU is made anew when GMRES needs more than
+    REFACTOR_AFTER iterations or does not converge. `factorisations` and `iterations` count."""
+
+    def __init__(self):
+        self.lu = None
+        self.factorisations = 0
+        self.iterations = 0
+
+    def solve(self, M: np.ndarray, r: np.ndarray) -> np.ndarray:
+        import scipy.linalg as sl
+
+        if len(r) < ITERATIVE_FROM:
+            return np.linalg.solve(M, r)
+        if self.lu is not None:
+            from scipy.sparse.linalg import LinearOperator, gmres
+
+            n = len(r)
+            count = [0]
+
+            def pre(v):
+                count[0] += 1
+                return sl.lu_solve(self.lu, v)
+
+            x, info = gmres(LinearOperator((n, n), matvec=lambda v: M @ v), r, x0=pre(r), rtol=GMRES_RTOL,
+                            atol=0.0, restart=2 * REFACTOR_AFTER, maxiter=2,
+                            M=LinearOperator((n, n), matvec=pre))
+            self.iterations += count[0]
+            if info == 0:
+                if count[0] > REFACTOR_AFTER:
+                    self.lu = None
+                return x
+        self.lu = sl.lu_factor(M)
+        self.factorisations += 1
+        return sl.lu_solve(self.lu, r)
 
 
 def rigid(lattice: Lattice) -> Structure3D:
