@@ -872,24 +872,35 @@ def power_levels(curves: list[dict], n: int = 5) -> tuple[float, list[float]]:
     return (mid if lo <= mid <= hi else math.sqrt(lo * hi)), levels
 
 
-def figure_cruise_curves(curves: list[dict], levels: list[float], out: Path) -> str:
-    """The cruising speed against the kick's frequency, a line a layup, and the iso-power
-    curves across the layups (each through every layup's point at that ankle power)."""
+def figure_cruise_curves(curves: list[dict], levels: list[float], power: float, out: Path) -> str:
+    """Left: the cruising speed against the kick's frequency, a line a layup, and the iso-power
+    curves across the layups (each through every layup's point at that ankle power, in order of
+    frequency: where the layups' lines lie close, it runs along them). Right: the
+    ankle's power against the frequency, with the power the layups are ranked at."""
     plt = _mpl()
-    fig, ax = plt.subplots(figsize=(7, 4.6), constrained_layout=True)
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.6), constrained_layout=True)
     for cv in curves:
-        ax.plot(cv["f"], cv["U"], "o-", ms=4, label=cv["name"])
+        line, = ax.plot(cv["f"], cv["U"], "o-", ms=3.5, lw=1.2, label=cv["name"])
+        bx.plot(cv["f"], cv["P"], "o-", ms=3.5, lw=1.2, color=line.get_color(), label=cv["name"])
     for p in levels:
         pts = sorted((q["f"], q["U"]) for q in (at_power(cv, p) for cv in curves) if q)
         if pts:
             x, y = np.array(pts).T
-            ax.plot(x, y, "--", color="0.45", lw=0.9, marker="x" if len(pts) == 1 else None, ms=5)
-            ax.annotate(f"{p:g} W", (x[-1], y[-1]), textcoords="offset points", xytext=(4, -3), fontsize=7,
-                        color="0.35")
+            ax.plot(x, y, "-", color="0.3", lw=0.7, marker="D", ms=3.5, mfc="k", mec="k", zorder=5)
+            ax.annotate(f"{p:g} W", (x[-1], y[-1]), textcoords="offset points", xytext=(5, -4), fontsize=8)
     ax.set_xlabel("kick frequency f [Hz] (the seed kick's amplitudes and phase)")
     ax.set_ylabel("cruising speed U [m/s]")
-    ax.set_title("Speed against kick frequency; dashed: the same ankle power (W) across the layups", fontsize=9)
-    ax.grid(alpha=0.3)
+    ax.set_title("Speed against kick frequency; black diamonds: each layup at the same ankle power", fontsize=9)
+    bx.set_yscale("log")
+    if math.isfinite(power):
+        bx.axhline(power, color="k", lw=0.8, ls="--")
+        bx.annotate(f"ranked at {power:g} W", (bx.get_xlim()[0], power), textcoords="offset points", xytext=(4, 4),
+                    fontsize=8)
+    bx.set_xlabel("kick frequency f [Hz]")
+    bx.set_ylabel("the ankle's mean power [W] (the whole fin's)")
+    bx.set_title("What each kick costs", fontsize=9)
+    for a in (ax, bx):
+        a.grid(alpha=0.3)
     ax.legend(fontsize=8, ncol=2)
     name = "cruise_frequency.png"
     _save(fig, out / name)
@@ -902,7 +913,7 @@ def cruise_curves_part(curves: list[dict], out: Path) -> list[str]:
     power, levels = power_levels(curves)
     lines = ["The same swimmer over the kick's frequency (the sweeps " + ", ".join(f"`{cv['study']}`" for cv in curves)
              + ": the seed kick's amplitudes and phase, each point a self-propelled swim):", "",
-             f"![speed against kick frequency]({figure_cruise_curves(curves, levels, out)})", ""]
+             f"![speed against kick frequency]({figure_cruise_curves(curves, levels, power, out)})", ""]
     if not math.isfinite(power):
         return lines + ["The sweeps share no range of ankle power: no ranking at one power.", ""]
     rows = sorted(((cv, at_power(cv, power)) for cv in curves), key=lambda r: -r[1]["U"] if r[1] else math.inf)
