@@ -173,7 +173,7 @@ def ring_velocity(P: np.ndarray, grid: np.ndarray, core: float) -> np.ndarray:
     each segment shared by two rings computed once)."""
     out = np.zeros((len(P), 3, grid.shape[0] - 1, grid.shape[1] - 1))
     if out.size:
-        _rings(_f(P), *_grid_segments(grid, core), np.zeros((0, 0)), out)
+        _rings(_f(P), *_grid_segments(grid, core), out)
     return np.moveaxis(out, 1, -1)
 
 
@@ -184,7 +184,7 @@ def column_velocity(P: np.ndarray, grid: np.ndarray, core: float, W: np.ndarray)
     cols, 3) array."""
     out = np.zeros((len(W), len(P), 3, grid.shape[1] - 1))
     if out.size:
-        _rings(_f(P), *_grid_segments(grid, core), _f(W), out)
+        _weighted_rings(_f(P), *_grid_segments(grid, core), _f(W), out)
     return np.swapaxes(out, 2, 3)
 
 
@@ -250,20 +250,32 @@ def _unit(px, py, pz, A, R0, C2, out):
 
 
 @numba.njit(cache=True, fastmath=True, parallel=True)
-def _rings(P, A, R0, C2, R, C, W, out):
-    """Each point's unit-circulation velocities of a corner grid's segments (`_grid_segments`),
-    as its rings': out (n, 3, rows, cols) with W of no rows, else their weighted sums down each
-    column, out (len(W), n, 3, cols)."""
+def _rings(P, A, R0, C2, R, C, out):
+    """Each point's unit-circulation velocities of a corner grid's segments (`_grid_segments`) as
+    its rings': out (n, 3, rows, cols)."""
     ns = (R + 1) * C
     for p in numba.prange(P.shape[0]):
         u = np.empty((3, A.shape[1]))
         _unit(P[p, 0], P[p, 1], P[p, 2], A, R0, C2, u)
         for k in range(3):
             for i in range(R):
+                s0, s1, s2 = i * C, ns + i * (C + 1), (i + 1) * C
                 for j in range(C):
-                    v = u[k, i * C + j] + u[k, ns + i * (C + 1) + j] - u[k, (i + 1) * C + j] - u[k, ns + i * (C + 1) + j + 1]
-                    if W.shape[0] == 0:
-                        out[p, k, i, j] = v
-                    else:
-                        for a in range(W.shape[0]):
-                            out[a, p, k, j] += W[a, i] * v
+                    out[p, k, i, j] = u[k, s0 + j] + u[k, s1 + j] - u[k, s2 + j] - u[k, s1 + j + 1]
+
+
+@numba.njit(cache=True, fastmath=True, parallel=True)
+def _weighted_rings(P, A, R0, C2, R, C, W, out):
+    """The same summed down each column with ring (i, j) at circulation W[a, i]: out (len(W), n,
+    3, cols)."""
+    ns = (R + 1) * C
+    for p in numba.prange(P.shape[0]):
+        u = np.empty((3, A.shape[1]))
+        _unit(P[p, 0], P[p, 1], P[p, 2], A, R0, C2, u)
+        for a in range(W.shape[0]):
+            for k in range(3):
+                for i in range(R):
+                    w = W[a, i]
+                    s0, s1, s2 = i * C, ns + i * (C + 1), (i + 1) * C
+                    for j in range(C):
+                        out[a, p, k, j] += w * (u[k, s0 + j] + u[k, s1 + j] - u[k, s2 + j] - u[k, s1 + j + 1])
