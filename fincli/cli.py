@@ -723,4 +723,16 @@ def run() -> None:
     except Abort:
         typer.echo("Aborted!", err=True)
         code = 1
-    sys.exit(code if isinstance(code, int) else 0)
+    finish(code if isinstance(code, int) else 0)
+
+
+def finish(code: int) -> None:
+    """Exit with `code`; where Ctrl-C left a factorisation running in its thread
+    (`ordering.interruptible`), without the interpreter's shutdown, which would tear the modules
+    down under it (the results are written or removed by then)."""
+    ordering = sys.modules.get("fincli.fem.ordering")          # (not imported: nothing factorised)
+    if ordering is not None and ordering.factorising():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)

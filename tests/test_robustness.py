@@ -220,3 +220,42 @@ def test_runtime_failures_are_one_line_and_write_nothing(tmp_path, monkeypatch, 
     lines = [l for l in r.output.splitlines() if l.startswith("error:")]
     assert len(lines) == 1 and "Traceback" not in r.output
     assert not out.exists() and not list(tmp_path.glob("*.tmp*"))
+
+
+FACTORISE = """
+import sys, time
+import scipy.sparse as sp
+from fincli.cli import finish
+from fincli.fem import ordering
+n = 34                                   # a 3D Laplacian of 39 304 unknowns: SuperLU fills it for ~10 s
+T = sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(n, n))
+A = sp.kronsum(sp.kronsum(T, T), T).tocsr()
+print("factorising", flush=True)
+t = time.perf_counter()
+try:
+    ordering.LU(A)
+except KeyboardInterrupt:
+    print(f"interrupted {time.perf_counter() - t:.2f}", flush=True)
+    finish(130)
+print(f"done {time.perf_counter() - t:.2f}", flush=True)
+"""
+
+
+def test_ctrl_c_stops_a_long_factorisation():
+    """SIGINT during a sparse LU that takes seconds (a fine 3D pool's) is a KeyboardInterrupt
+    within a fraction of a second (`ordering.interruptible`: SuperLU factorises in a worker
+    thread), not when the factorisation returns, and the command's exit (`cli.finish`) is the
+    code it was given, the factorisation still running in its thread."""
+    proc = subprocess.Popen([sys.executable, "-c", FACTORISE], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "factorising"
+    time.sleep(1.0)
+    sent = time.perf_counter()
+    proc.send_signal(signal.SIGINT)
+    try:
+        out, _ = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        pytest.fail("did not exit")
+    waited = time.perf_counter() - sent
+    assert proc.returncode == 130 and out.startswith("interrupted"), out
+    assert waited < 1.0, waited

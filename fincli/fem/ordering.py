@@ -19,6 +19,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
 PIVOT_THRESHOLD = 0.01
+INTERRUPTIBLE_FROM = 200_000    # nonzeros from which a factorisation runs where Ctrl-C can stop it
+_running = set()                # the worker threads of `interruptible` still factorising
 
 
 def nested_dissection(graph: sp.spmatrix, node_of_dof: np.ndarray) -> np.ndarray:
@@ -56,6 +58,41 @@ def symmetric_permute(A: sp.spmatrix, perm: np.ndarray) -> sp.csc_matrix:
     return B.tocsc()
 
 
+def interruptible(fn):
+    """fn() in a worker thread, the main thread waiting in steps of 50 ms: SuperLU lets go of the
+    interpreter while it factorises, so Ctrl-C (KeyboardInterrupt, in the main thread) stops the
+    command within those steps rather than when a factorisation of a fine 3D pool returns (the
+    worker, a daemon, ends with the process). fn's own exception is raised here."""
+    import signal
+    import threading
+
+    box = {}
+
+    def work():
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})   # the main thread's
+        try:
+            box["out"] = fn()
+        except BaseException as e:        # handed to the caller
+            box["error"] = e
+        finally:
+            _running.discard(t)
+
+    t = threading.Thread(target=work, name="factorise", daemon=True)
+    _running.add(t)
+    t.start()
+    while t.is_alive():
+        t.join(0.05)
+    if "error" in box:
+        raise box["error"]
+    return box["out"]
+
+
+def factorising() -> bool:
+    """A factorisation of `interruptible` still running (its thread's is_alive cannot tell: a join
+    that Ctrl-C interrupts leaves it False)."""
+    return bool(_running)
+
+
 class LU:
     """SuperLU factors of A, with the ordering applied on the way in and out of `solve`.
 
@@ -73,11 +110,11 @@ class LU:
             A = (S @ A @ S).tocsr()
         opts = {"SymmetricMode": True}
         if perm is None:
-            self.lu = sla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=PIVOT_THRESHOLD,
-                               options=opts)
+            B, spec = A.tocsc(), "MMD_AT_PLUS_A"
         else:
-            self.lu = sla.splu(symmetric_permute(A, perm), permc_spec="NATURAL",
-                               diag_pivot_thresh=PIVOT_THRESHOLD, options=opts)
+            B, spec = symmetric_permute(A, perm), "NATURAL"
+        factor = lambda: sla.splu(B, permc_spec=spec, diag_pivot_thresh=PIVOT_THRESHOLD, options=opts)  # noqa: E731
+        self.lu = interruptible(factor) if B.nnz >= INTERRUPTIBLE_FROM else factor()
         self.shape = A.shape
 
     @property
