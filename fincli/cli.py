@@ -417,6 +417,9 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                                                    "frequency scaled to it."),
              check_steps: bool = typer.Option(False, "--check-steps", help="Also run at half and twice the "
                                                                           "steps a cycle: the step's error by Richardson's extrapolation."),
+             check_panels: bool = typer.Option(False, "--check-panels", help="Also run at half and twice the "
+                                               "water's panels (swim.panels: the sheet's terms in 2D, the lattice's "
+                                               "chordwise rings in 3D): their error by Richardson's extrapolation."),
              deflection: Optional[str] = DEFLECTION,
              output: Optional[Path] = OUTPUT, mesh_dir: str = MESH_DIR,
              fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE,
@@ -446,7 +449,8 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                 typer.echo(f"  cycle {cycle}{'' if total is None else f' of {total}'}: mean thrust and power "
                            f"changed by {change:.1e}", err=True)
 
-        r = run_swim(case, out, mesh_dir, progress=progress, status=_status, warn=_warn, check_steps=check_steps)
+        r = run_swim(case, out, mesh_dir, progress=progress, status=_status, warn=_warn, check_steps=check_steps,
+                     check_panels=check_panels)
         typer.echo(format_swim_summary(case.name, r["attrs"], of(case).units))
         line = regime_line(r["attrs"], of(case).units)
         if line:
@@ -522,6 +526,12 @@ def format_swim_summary(name: str, a: dict, units: dict) -> str:
                      f"{2 * a['steps_per_cycle']} steps): thrust {100 * a['steps_error_thrust']:+.3f} %"
                      f"{order('thrust')}, power {100 * a['steps_error_power']:+.3f} %{order('power')}, efficiency "
                      f"{100 * a['steps_error_efficiency']:+.3f} %")
+    if "panels_error_thrust" in a:
+        order = lambda k: "" if not math.isfinite(a[f"panels_order_{k}"]) else f" (order {a[f'panels_order_{k}']:.2g})"  # noqa: E731
+        lo, n, hi = (int(v) for v in a["panels_checked"])
+        lines.append(f"  panel error (Richardson, {lo}/{n}/{hi} panels): thrust {100 * a['panels_error_thrust']:+.3f} %"
+                     f"{order('thrust')}, power {100 * a['panels_error_power']:+.3f} %{order('power')}, efficiency "
+                     f"{100 * a['panels_error_efficiency']:+.3f} %")
     return "\n".join(lines)
 
 

@@ -242,7 +242,7 @@ def peak_changes(out: dict, summary: dict, fout: dict, fsummary: dict) -> dict:
 
 def run_swim(case: Case, output: str | Path, mesh_dir: str | Path = "meshes", speed: float | None = None,
              cycles: int | None = None, steps: int | None = None, progress=None, status=None, warn=None,
-             prepared: Prepared | None = None, check_steps: bool = False) -> dict:
+             prepared: Prepared | None = None, check_steps: bool = False, check_panels: bool = False) -> dict:
     """The fin swimming at a speed (`swim.run`): its model in air and the stream; writes /swim."""
     from . import swim
 
@@ -278,6 +278,17 @@ def run_swim(case: Case, output: str | Path, mesh_dir: str | Path = "meshes", sp
         if not attrs["steps_order_observed"]:
             warn(f"the step's error shows no order over {n // 2}, {n} and {2 * n} steps a cycle (the changes do "
                  "not shrink): its estimate assumes first order; set swim.steps_per_cycle higher")
+    if check_panels:
+        n = swim.panel_count(ran)
+        lo, hi = max(n // 2, 2), 2 * n
+        say(f"checking the water's panels: {lo} and {hi} (swim.panels)")
+        at = lambda k: swim.run(prep.system, U, attrs["cycles"], attrs["steps_per_cycle"],  # noqa: E731
+                                case=with_values(ran, {"swim.panels": k}))[1]
+        attrs.update(swim.richardson(at(lo), attrs, at(hi), U, "panels"))
+        attrs["panels_checked"] = np.array([lo, n, hi])
+        if not attrs["panels_order_observed"]:
+            warn(f"the panels' error shows no order over {lo}, {n} and {hi} panels (the changes do not shrink): "
+                 "its estimate assumes first order")
     if case.swim.cycles is None and cycles is None and attrs["cycle_change"] >= swim.CYCLE_TOLERANCE:
         warn(f"the last two of {attrs['cycles']} cycles still differ by {attrs['cycle_change']:.1e} in mean thrust "
              "or power; set swim.cycles higher")

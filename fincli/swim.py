@@ -594,13 +594,21 @@ def cycle_error(means: list) -> float:
 
 def step_error(coarse: dict, base: dict, fine: dict, speed: float) -> dict:
     """The step error of a swim (`base`) by Richardson's extrapolation over runs at half and at
-    twice its steps a cycle: for thrust and power the observed order p = log2(d1 / d2) of the
-    changes d1 (half -> base) and d2 (base -> twice), the converged value m = fine + d2 / (2^p - 1)
-    and the base's relative error m / base - 1; the efficiency's from the converged thrust and
-    power. Where the changes do not shrink by more than 1.25 a doubling, or change sign, no order
-    is observed: the order is NaN and the error the change d2 scaled as for first order (2 d2),
-    flagged `steps_order_observed` False. Returns the attributes steps_order_*, steps_error_*
-    and steps_check_* (the change at twice the steps, as before)."""
+    twice its steps a cycle (`richardson`): the attributes steps_order_*, steps_error_*,
+    steps_check_* and steps_order_observed."""
+    return richardson(coarse, base, fine, speed, "steps")
+
+
+def richardson(coarse: dict, base: dict, fine: dict, speed: float, what: str) -> dict:
+    """The error of a swim (`base`) in one resolution (`what`: "steps" a cycle, or the water's
+    "panels") by Richardson's extrapolation over runs at half and at twice it: for thrust and
+    power the observed order p = log2(d1 / d2) of the changes d1 (half -> base) and d2 (base ->
+    twice), the converged value m = fine + d2 / (2^p - 1) and the base's relative error m / base
+    - 1; the efficiency's from the converged thrust and power. Where the changes do not shrink by
+    more than 1.25 a doubling, or change sign, no order is observed: the order is NaN and the
+    error the change d2 scaled as for first order (2 d2), flagged `<what>_order_observed` False.
+    Returns the attributes <what>_order_*, <what>_error_* and <what>_check_* (the change at
+    twice)."""
     out, limit, observed = {}, {}, True
     for key in ("thrust", "power"):
         k = f"mean_{key}"
@@ -614,14 +622,22 @@ def step_error(coarse: dict, base: dict, fine: dict, speed: float) -> dict:
         else:
             p, m, observed = math.nan, fine[k] + d2, False
         limit[key] = m
-        out[f"steps_order_{key}"] = p
-        out[f"steps_error_{key}"] = m / base[k] - 1
-        out[f"steps_check_{key}"] = fine[k] / base[k] - 1
+        out[f"{what}_order_{key}"] = p
+        out[f"{what}_error_{key}"] = m / base[k] - 1
+        out[f"{what}_check_{key}"] = fine[k] / base[k] - 1
     eff = propulsive_efficiency(limit["thrust"], limit["power"], speed)
-    out["steps_error_efficiency"] = eff / base["efficiency"] - 1
-    out["steps_check_efficiency"] = fine["efficiency"] / base["efficiency"] - 1
-    out["steps_order_observed"] = observed
+    out[f"{what}_error_efficiency"] = eff / base["efficiency"] - 1
+    out[f"{what}_check_efficiency"] = fine["efficiency"] / base["efficiency"] - 1
+    out[f"{what}_order_observed"] = observed
     return out
+
+
+def panel_count(case) -> int:
+    """The water's resolution a swim runs at, `swim.panels` or its default: the sheet's Glauert
+    terms (2D), the lattice's chordwise rings (3D, twice as many per chord across the span)."""
+    from . import models
+
+    return panels(case) if models.of(case).flow == "sheet" else (case.swim.panels or CHORD_PANELS)
 
 
 def _change(a, b) -> float:

@@ -291,18 +291,39 @@ def test_bad_swim_options_are_one_line(tmp_path):
         assert not (tmp_path / "x.h5").exists()
 
 
+def test_richardson_recovers_a_known_order_and_limit():
+    """`swim.richardson` on means that converge as m + C h^p (h halving from coarse to fine):
+    the order p and the base's error (m - base) / base exactly, for p = 1 and 2.5; changes that
+    do not shrink show no order and are flagged."""
+    from fincli import swim
+
+    for p in (1.0, 2.5):
+        runs = [{"mean_thrust": 10.0 + 3.0 * h ** p, "mean_power": 40.0 - 5.0 * h ** p} for h in (0.4, 0.2, 0.1)]
+        for r in runs:
+            r["efficiency"] = swim.propulsive_efficiency(r["mean_thrust"], r["mean_power"], 1.0)
+        out = swim.richardson(*runs, speed=1.0, what="panels")
+        assert out["panels_order_thrust"] == pytest.approx(p, rel=1e-9)
+        assert out["panels_order_power"] == pytest.approx(p, rel=1e-9)
+        assert out["panels_error_thrust"] == pytest.approx(10.0 / runs[1]["mean_thrust"] - 1, rel=1e-9)
+        assert out["panels_error_efficiency"] == pytest.approx(0.25 / runs[1]["efficiency"] - 1, rel=1e-9)
+        assert out["panels_order_observed"]
+    flat = [{"mean_thrust": t, "mean_power": 40.0, "efficiency": t / 40.0} for t in (10.0, 10.1, 10.2)]
+    assert not swim.richardson(*flat, speed=1.0, what="steps")["steps_order_observed"]
+
+
 def test_swim_command_writes_the_swim_beside_the_modes(tmp_path):
-    """`fin swim --check-steps` into a file that holds `fin modal`'s results: /swim with units on
-    every dataset and the wake, the step error by Richardson over half and twice the steps,
-    /modal kept; fin show and fin export know it."""
+    """`fin swim --check-steps --check-panels` into a file that holds `fin modal`'s results: /swim with units on
+    every dataset and the wake, the step and the panel errors by Richardson over half and twice
+    the steps and the sheet's terms, /modal kept; fin show and fin export know it."""
     cfg = ROOT / "configs" / "A-2L.yaml"
     out = tmp_path / "r.h5"
     coarse = ["--fin-size", 1.45e-3, "--far-size", 0.4, "--mesh-dir", tmp_path / "meshes"]
     assert fin("modal", cfg, "-o", out, *coarse).returncode == 0
     r = fin("swim", cfg, "-o", out, *coarse, "--speed", 1.5, "--cycles", 3, "--steps-per-cycle", 48,
-            "--check-steps")
+            "--check-steps", "--check-panels")
     assert r.returncode == 0, r.stderr
     assert "step error (Richardson, 24/48/96 steps): thrust" in r.stdout
+    assert "panel error (Richardson, 8/16/32 panels): thrust" in r.stdout
     for words in ("mean thrust", "friction", "net thrust", "mean power", "efficiency", "Strouhal", "C_T, C_P",
                   "tip deflection"):
         assert words in r.stdout
@@ -324,6 +345,7 @@ def test_swim_command_writes_the_swim_beside_the_modes(tmp_path):
         assert np.isnan(a["efficiency"]) and np.isnan(a["net_efficiency"])
         assert np.isfinite(a["steps_error_thrust"]) and np.isfinite(a["steps_check_power"])
         assert np.isnan(a["steps_error_efficiency"])            # no efficiency to be in error
+        assert list(a["panels_checked"]) == [8, 16, 32] and np.isfinite(a["panels_error_thrust"])
     assert "warning: the water drives the ankle: mean power -" in r.stderr
     assert "no propulsive efficiency (NaN)" in r.stderr
     assert "swim at 1.5 m/s" in fin("show", out).stdout
