@@ -18,11 +18,12 @@ $(STAMP): pyproject.toml
 setup: $(STAMP)
 
 ## The test suite (unit, physics and the shipped configs' smoke runs), over the cores with
-## pytest-xdist, one BLAS thread a worker (the workers fill the cores), the 15 slowest tests
-## listed at the end.
+## pytest-xdist, one BLAS and one numba thread a worker (the workers fill the cores: the 3D tests
+## ran 10 % longer with the compiled sums on two threads in each), the 15 slowest tests listed
+## at the end.
 TEST_JOBS ?= 2
 test: $(STAMP)
-	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadgroup --durations=15
+	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 NUMBA_NUM_THREADS=1 $(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadgroup --durations=15
 
 ## The seed study: every case's modal and dynamic analysis in the pool and its swim in a
 ## stream (with the linear structure and with large deflection), each fin's cruising speed with the
