@@ -233,7 +233,8 @@ def test_convergence_in_steps_and_panels():
         true = converged[f"mean_{key}"] / runs[128][f"mean_{key}"] - 1
         assert 0.5 < est[f"steps_error_{key}"] / true < 2.0, (key, est[f"steps_error_{key}"], true)
     best = np.array([converged["mean_thrust"], converged["mean_thrust"] / converged["mean_power"]])
-    default = go()
+    n_default = swim.steps_per_cycle(case, 1.0)
+    default = runs[n_default] if n_default in runs else go()       # (the default is 128 steps here: run above)
     assert np.all(np.abs(np.array([default["mean_thrust"], default["efficiency"]]) / best - 1) < 0.01)
     p8, p32 = go(panels=8), go(panels=32)
     assert np.all(np.abs(np.array([p8["mean_thrust"], p8["efficiency"]]) / [p32["mean_thrust"], p32["efficiency"]]
