@@ -521,18 +521,22 @@ def format_swim_summary(name: str, a: dict, units: dict) -> str:
                                                                           f"   ({kg:.3g} J/(kg m))")
                   + f"; Froude efficiency {a['froude_efficiency']:.4f}"]
     if "steps_error_thrust" in a:
-        order = lambda k: "" if not math.isfinite(a[f"steps_order_{k}"]) else f" (order {a[f'steps_order_{k}']:.2g})"  # noqa: E731
-        lines.append(f"  step error (Richardson, {a['steps_per_cycle'] // 2}/{a['steps_per_cycle']}/"
-                     f"{2 * a['steps_per_cycle']} steps): thrust {100 * a['steps_error_thrust']:+.3f} %"
-                     f"{order('thrust')}, power {100 * a['steps_error_power']:+.3f} %{order('power')}, efficiency "
-                     f"{100 * a['steps_error_efficiency']:+.3f} %")
+        n = a["steps_per_cycle"]
+        lines.append(_richardson_line(a, "steps", "step", f"{n // 2}/{n}/{2 * n} steps"))
     if "panels_error_thrust" in a:
-        order = lambda k: "" if not math.isfinite(a[f"panels_order_{k}"]) else f" (order {a[f'panels_order_{k}']:.2g})"  # noqa: E731
         lo, n, hi = (int(v) for v in a["panels_checked"])
-        lines.append(f"  panel error (Richardson, {lo}/{n}/{hi} panels): thrust {100 * a['panels_error_thrust']:+.3f} %"
-                     f"{order('thrust')}, power {100 * a['panels_error_power']:+.3f} %{order('power')}, efficiency "
-                     f"{100 * a['panels_error_efficiency']:+.3f} %")
+        lines.append(_richardson_line(a, "panels", "panel", f"{lo}/{n}/{hi} panels"))
     return "\n".join(lines)
+
+
+def _richardson_line(a: dict, what: str, name: str, runs: str) -> str:
+    """The summary's line of `swim.richardson`'s attributes <what>_error_* and <what>_order_*."""
+    def part(k):
+        p = a[f"{what}_order_{k}"]
+        return f"{100 * a[f'{what}_error_{k}']:+.3f} %" + (f" (order {p:.2g})" if math.isfinite(p) else "")
+
+    return (f"  {name} error (Richardson, {runs}): thrust {part('thrust')}, power {part('power')}, efficiency "
+            f"{100 * a[f'{what}_error_efficiency']:+.3f} %")
 
 
 @app.command("static")

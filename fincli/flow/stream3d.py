@@ -51,6 +51,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg as sl
+from scipy.sparse.linalg import LinearOperator, gmres
 
 from . import lattice as lat
 from .lattice import Lattice
@@ -423,13 +425,9 @@ class StepSolver:
         self.iterations = 0
 
     def solve(self, M: np.ndarray, r: np.ndarray) -> np.ndarray:
-        import scipy.linalg as sl
-
         if len(r) < ITERATIVE_FROM:
             return np.linalg.solve(M, r)
         if self.lu is not None:
-            from scipy.sparse.linalg import LinearOperator, gmres
-
             n = len(r)
             count = [0]
 
