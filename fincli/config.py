@@ -370,7 +370,8 @@ _Loader.add_implicit_resolver(
 )
 
 
-def _read_yaml(path: Path, source: str) -> dict:
+def read_yaml(path: Path, source: str) -> dict:
+    """The mapping at the top of a YAML file; a missing file or bad YAML is a `ConfigError` of `source`."""
     try:
         text = path.read_text()
     except FileNotFoundError:
@@ -417,7 +418,7 @@ def _include_swimmer(data: dict, path: Path | None, source: str) -> dict:
     spath = ((path.parent if path is not None else Path.cwd()) / name).resolve()
     if not spath.exists():
         raise ConfigError(source, "swimmer", f"file '{name}' not found (looked for {spath})")
-    sdata = _read_yaml(spath, str(spath))
+    sdata = read_yaml(spath, str(spath))
     if not isinstance(sdata.get("swimmer"), dict):
         raise ConfigError(str(spath), "swimmer", "expected a mapping swimmer: {drag: ..., mass: ...} in this file")
     return {**data, "swimmer": sdata["swimmer"]}
@@ -436,7 +437,7 @@ def _resolve_extends(data: dict, path: Path | None, source: str, chain: tuple = 
         raise ConfigError(source, "extends", f"'{parent}' extends itself through a loop")
     if not ppath.exists():
         raise ConfigError(source, "extends", f"file '{parent}' not found (looked for {ppath})")
-    pdata = _read_yaml(ppath, str(ppath))
+    pdata = read_yaml(ppath, str(ppath))
     pdata = _resolve_extends(pdata, ppath, str(ppath), chain + (ppath,))
     merged = deep_merge({k: v for k, v in pdata.items() if k not in ("extends", "name")},
                         {k: v for k, v in data.items() if k != "extends"})
@@ -447,7 +448,7 @@ def load_case(path: str | Path, overrides: dict | None = None) -> Case:
     """Read a YAML case file, follow `extends:`, apply `overrides` (a nested dict), validate."""
     path = Path(path)
     source = str(path)
-    data = _read_yaml(path, source)
+    data = read_yaml(path, source)
     data = _resolve_extends(data, path, source, (path.resolve(),))
     if overrides:
         data = deep_merge(data, overrides)
@@ -465,7 +466,9 @@ def parse_case(text: str, source: str = "<string>", overrides: dict | None = Non
 
 # ----------------------------------------------------------------------------- validation
 
-class _Checker:
+class Checker:
+    """Checks one file's values; every failure is a `ConfigError` naming the file and the key."""
+
     def __init__(self, source: str):
         self.source = source
 
@@ -479,7 +482,7 @@ class _Checker:
             if k not in allowed:
                 close = difflib.get_close_matches(str(k), [str(a) for a in allowed], n=1)
                 hint = f" (did you mean '{close[0]}'?)" if close else f" (known: {', '.join(map(str, allowed))})"
-                self.fail(_join(key, k), f"unknown key{hint}")
+                self.fail(join_key(key, k), f"unknown key{hint}")
         return value
 
     def number(self, value, key: str, *, positive=False, nonneg=False, lo=None, hi=None,
@@ -511,8 +514,8 @@ class _Checker:
         """The numbers `from` < `to` of a range {from, to, ...} at key."""
         for b in ("from", "to"):
             if b not in spec:
-                self.fail(_join(key, b), "required" + hint)
-        lo, hi = self.number(spec["from"], _join(key, "from")), self.number(spec["to"], _join(key, "to"))
+                self.fail(join_key(key, b), "required" + hint)
+        lo, hi = self.number(spec["from"], join_key(key, "from")), self.number(spec["to"], join_key(key, "to"))
         if not lo < hi:
             self.fail(key, f"the range is the wrong way round (from {lo:g} is not below to {hi:g})")
         return lo, hi
@@ -537,46 +540,47 @@ def _typename(v) -> str:
             int: "a number", float: "a number"}.get(type(v), type(v).__name__)
 
 
-def _join(key: str, sub) -> str:
+def join_key(key: str, sub) -> str:
+    """The dotted key of `sub` under `key` ('fin' and 'layers' give 'fin.layers')."""
     return f"{key}.{sub}" if key else str(sub)
 
 
-def _check_tree(ck: _Checker, data: dict, defaults: dict, key: str):
+def _check_tree(ck: Checker, data: dict, defaults: dict, key: str):
     """Unknown keys anywhere in the fixed part of the tree (not materials, layers)."""
     ck.keys(data, list(defaults), key)
     for k, v in data.items():
         d = defaults[k]
         if isinstance(d, dict) and k not in ("materials",) and not (key == "" and k in ("name",)):
-            _check_tree(ck, v, d, _join(key, k))
+            _check_tree(ck, v, d, join_key(key, k))
 
 
-def _material(ck: _Checker, value, key: str) -> Orthotropic:
+def _material(ck: Checker, value, key: str) -> Orthotropic:
     ck.keys(value, ["micromechanics", "orthotropic"], key)
     if len(value) != 1:
         ck.fail(key, "give exactly one of 'micromechanics' or 'orthotropic'")
     if "orthotropic" in value:
-        k = _join(key, "orthotropic")
+        k = join_key(key, "orthotropic")
         o = ck.keys(value["orthotropic"], ORTHO_KEYS, k)
         for name in ORTHO_KEYS:
             if name not in o:
-                ck.fail(_join(k, name), "required")
-        vals = {n: ck.number(o[n], _join(k, n), positive=not n.startswith("nu")) for n in ORTHO_KEYS}
+                ck.fail(join_key(k, name), "required")
+        vals = {n: ck.number(o[n], join_key(k, n), positive=not n.startswith("nu")) for n in ORTHO_KEYS}
         m = Orthotropic(**vals)
         where = k
     else:
-        k = _join(key, "micromechanics")
+        k = join_key(key, "micromechanics")
         mm = ck.keys(value["micromechanics"], MICRO_KEYS, k)
         mm = deep_merge(DEFAULTS["materials"]["ply"]["micromechanics"], mm)
-        rule = ck.choice(mm["rule"], _join(k, "rule"), tuple(RULES))
-        Vf = ck.number(mm["fiber_fraction"], _join(k, "fiber_fraction"), lo=0, hi=1,
+        rule = ck.choice(mm["rule"], join_key(k, "rule"), tuple(RULES))
+        Vf = ck.number(mm["fiber_fraction"], join_key(k, "fiber_fraction"), lo=0, hi=1,
                        lo_open=True, hi_open=True)
         ph = {}
         for phase in ("fiber", "matrix"):
-            pk = _join(k, phase)
+            pk = join_key(k, phase)
             p = ck.keys(mm[phase], PHASE_KEYS, pk)
-            ph[phase] = (ck.number(p["E"], _join(pk, "E"), positive=True),
-                         ck.number(p["nu"], _join(pk, "nu"), lo=-1, hi=0.5, lo_open=True, hi_open=True),
-                         ck.number(p["density"], _join(pk, "density"), positive=True))
+            ph[phase] = (ck.number(p["E"], join_key(pk, "E"), positive=True),
+                         ck.number(p["nu"], join_key(pk, "nu"), lo=-1, hi=0.5, lo_open=True, hi_open=True),
+                         ck.number(p["density"], join_key(pk, "density"), positive=True))
         m = RULES[rule](Vf, *ph["fiber"], *ph["matrix"])
         where = k
     if not is_positive_definite(m):
@@ -585,7 +589,7 @@ def _material(ck: _Checker, value, key: str) -> Orthotropic:
     return m
 
 
-def _polygon(ck: _Checker, value, key: str) -> tuple:
+def _polygon(ck: Checker, value, key: str) -> tuple:
     """A polygon of at least three (x, z) points [m], without repeated points."""
     if not isinstance(value, list) or len(value) < 3:
         ck.fail(key, "expected a polygon: a list of at least three points [x, z] in metres")
@@ -602,15 +606,15 @@ def _polygon(ck: _Checker, value, key: str) -> tuple:
     return tuple(pts)
 
 
-def _planform(ck: _Checker, value, key: str = "fin.planform") -> Planform:
+def _planform(ck: Checker, value, key: str = "fin.planform") -> Planform:
     ck.keys(value, PLANFORM_KEYS, key)
     if "outline" not in value:
-        ck.fail(_join(key, "outline"), "required: the blade's outline, a polygon [[x, z], ...] in metres")
-    pts = _polygon(ck, value["outline"], _join(key, "outline"))
+        ck.fail(join_key(key, "outline"), "required: the blade's outline, a polygon [[x, z], ...] in metres")
+    pts = _polygon(ck, value["outline"], join_key(key, "outline"))
     xs = [x for x, _ in pts]
     if min(xs) != 0.0 or sum(1 for x in xs if x == 0.0) < 2:
-        ck.fail(_join(key, "outline"), "the root edge lies on x = 0: at least two points with x = 0 and none below")
-    sides = ck.choice(value.get("sides", "free"), _join(key, "sides"), ("free", "cylindrical"))
+        ck.fail(join_key(key, "outline"), "the root edge lies on x = 0: at least two points with x = 0 and none below")
+    sides = ck.choice(value.get("sides", "free"), join_key(key, "sides"), ("free", "cylindrical"))
     return Planform(pts, sides)
 
 
@@ -621,7 +625,7 @@ def check_pool(case: "Case") -> None:
     pf = case.fin.planform
     if pf is None:
         return
-    ck = _Checker(case.source)
+    ck = Checker(case.source)
     x0, y0 = case.fin.root
     L, H, W = case.pool.length, case.pool.depth, case.pool.width
     y = y0 + case.fin.height / 2
@@ -633,7 +637,7 @@ def check_pool(case: "Case") -> None:
         ck.fail("pool.width", f"{W:g} m is narrower than the planform ({max(zs) - min(zs):g} m across)")
 
 
-def _pivot(ck: _Checker, value, root_mid: tuple, length: float) -> tuple:
+def _pivot(ck: Checker, value, root_mid: tuple, length: float) -> tuple:
     """The ankle in the fin frame: `root-mid` (the middle of the root edge), [x, y] in the pool's
     coordinates, {along: f} (a fraction f of the root-to-tip length on the mid-line, behind the
     root) or {from_root: [dx, dy]} (metres from the root's middle)."""
@@ -658,7 +662,7 @@ THICK = 0.05                   # a fin that does not fit its pool and is this th
 SELF_PROPELLED_START = 1.0     # m/s: where the search for a self-propelled speed starts
 
 
-def _swimmer(ck: _Checker, value: dict, model: str, self_propelled: bool) -> Swimmer:
+def _swimmer(ck: Checker, value: dict, model: str, self_propelled: bool) -> Swimmer:
     """swimmer: {drag: {coefficient: K} | {table: [[U, D], ...]}, mass, fin_width}."""
     drag = value["drag"]
     coefficient = table = None
@@ -713,7 +717,7 @@ def pivot_warning(case: "Case") -> str | None:
             "fin, write pivot: {along: fraction} or pivot: {from_root: [dx, dy]}")
 
 
-def _kinematics(ck: _Checker, kin: dict, key: str) -> Kinematics:
+def _kinematics(ck: Checker, kin: dict, key: str) -> Kinematics:
     """The ankle's kick at `key`: pitch amplitude [deg], heave amplitude [m], phase [deg], frequency [Hz]."""
     return Kinematics(
         ck.number(kin["pitch_amplitude"], f"{key}.pitch_amplitude", lo=-180, hi=180),
@@ -724,8 +728,52 @@ def _kinematics(ck: _Checker, kin: dict, key: str) -> Kinematics:
 
 
 def build_case(data: dict, source: str, default_name: str = "case") -> Case:
-    """Fill defaults, check every key and value, return a typed `Case`."""
-    ck = _Checker(source)
+    """Fill defaults, check every key and value, return a typed `Case`.
+
+    One function per section of the config, called in the order the sections are checked, so
+    that the first wrong key of a file is the one reported."""
+    ck = Checker(source)
+    cfg, name = _resolved(ck, data, default_name)
+    materials = {str(mname): _material(ck, mval, join_key("materials", mname))
+                 for mname, mval in cfg["materials"].items()}
+    model = ck.choice(cfg["model"], "model", ("2d", "3d"))
+    planform, plies = _fin_plies(ck, cfg["fin"], model, materials)
+    section = ck.choice(cfg["section"], "section", ("plane-strain", "plane-stress"))
+    w = cfg["water"]
+    rho0 = ck.number(w["density"], "water.density", positive=True)
+    c0 = ck.number(w["sound_speed"], "water.sound_speed", positive=True)
+    water_solver = ck.choice(w["solver"], "water.solver", WATER_SOLVERS)
+    nu = ck.number(w["viscosity"], "water.viscosity", positive=True)
+    pool = _pool(ck, cfg["pool"], data.get("pool") or {}, model)
+    root, pivot = _placement(ck, cfg["fin"], pool, plies, planform, model)
+    mesh = _mesh_sizes(ck, cfg["mesh"], data.get("mesh") or {}, model, plies, planform)
+    mc = cfg["mesh_check"]
+    if not isinstance(mc["enabled"], bool):
+        ck.fail("mesh_check.enabled", f"expected true or false, got {_typename(mc['enabled'])}")
+    mesh_check = MeshCheck(mc["enabled"], ck.number(mc["refine"], "mesh_check.refine", lo=1, hi=4, lo_open=True))
+    modes, media = _modal(ck, cfg["modal"])
+    dyn = _dynamic(ck, cfg["dynamic"])
+    static = _static(ck, cfg["static"])
+    swim, swimmer = _swim(ck, cfg, model)
+    output = cfg["output"]
+    if not isinstance(output, str) or not output:
+        ck.fail("output", "expected a file path such as results/{name}.h5")
+    try:
+        output.format(name=name)
+    except (KeyError, IndexError, ValueError):
+        ck.fail("output", "only the placeholder {name} is known")
+
+    return Case(
+        name=name, source=source, model=model,
+        fin=Fin(tuple(plies), root, pivot, planform, ck.choice(cfg["fin"]["deflection"], "fin.deflection", DEFLECTIONS)),
+        materials=materials, section=section, water_density=rho0, sound_speed=c0, water_solver=water_solver,
+        pool=pool, mesh=mesh, mesh_check=mesh_check, swim=swim, water_viscosity=nu, swimmer=swimmer,
+        modes=modes, media=media, dynamic=dyn, output=output, resolved=cfg, static=static,
+    )
+
+
+def _resolved(ck: Checker, data: dict, default_name: str) -> tuple[dict, str]:
+    """The file's tree over the defaults, and the case's name."""
     _check_tree(ck, data, DEFAULTS, "")
     # Materials replace the default set only by name: a file that defines 'carbon' keeps 'ply'.
     user_materials = data.get("materials", {})
@@ -742,14 +790,11 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
         ck.fail("name", "expected a plain name (no slashes)")
     cfg["name"] = name
     cfg.pop("extends", None)
+    return cfg, name
 
-    materials = {}
-    for mname, mval in cfg["materials"].items():
-        materials[str(mname)] = _material(ck, mval, _join("materials", mname))
 
-    model = ck.choice(cfg["model"], "model", ("2d", "3d"))
-    # Fin and plies.
-    f = cfg["fin"]
+def _fin_plies(ck: Checker, f: dict, model: str, materials: dict) -> tuple[Planform | None, list[Ply]]:
+    """`fin.planform` (3D) and `fin.layers`, bottom ply first."""
     e = ck.number(f["thickness"], "fin.thickness", positive=True)
     planform = None
     if f["planform"] is not None:
@@ -776,51 +821,54 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
         outline = None
         if "outline" in lay:
             if model != "3d":
-                ck.fail(_join(k, "outline"), "only for model: 3d (a 2D ply is given by its length)")
+                ck.fail(join_key(k, "outline"), "only for model: 3d (a 2D ply is given by its length)")
             if "length" in lay:
-                ck.fail(_join(k, "outline"), "give either length (a straight ply drop) or outline, not both")
-            outline = _polygon(ck, lay["outline"], _join(k, "outline"))
+                ck.fail(join_key(k, "outline"), "give either length (a straight ply drop) or outline, not both")
+            outline = _polygon(ck, lay["outline"], join_key(k, "outline"))
             length = max(x for x, _ in outline)
         elif "length" not in lay:
-            ck.fail(_join(k, "length"), "required" + (" (or outline)" if model == "3d" else ""))
+            ck.fail(join_key(k, "length"), "required" + (" (or outline)" if model == "3d" else ""))
         else:
-            length = ck.number(lay["length"], _join(k, "length"), positive=True)
+            length = ck.number(lay["length"], join_key(k, "length"), positive=True)
         if planform is not None and length > planform.length * (1 + 1e-9):
-            ck.fail(_join(k, "length" if outline is None else "outline"),
+            ck.fail(join_key(k, "length" if outline is None else "outline"),
                     f"{length} m reaches beyond the planform ({planform.length} m long)")
-        angle = ck.number(lay.get("angle", 0.0), _join(k, "angle"), lo=-360, hi=360)
-        t = ck.number(lay.get("thickness", e / n), _join(k, "thickness"), positive=True)
+        angle = ck.number(lay.get("angle", 0.0), join_key(k, "angle"), lo=-360, hi=360)
+        t = ck.number(lay.get("thickness", e / n), join_key(k, "thickness"), positive=True)
         mat = lay.get("material", fin_mat)
         if not isinstance(mat, str) or mat not in materials:
-            ck.fail(_join(k, "material"), f"unknown material {mat!r} (defined: {', '.join(materials)})")
+            ck.fail(join_key(k, "material"), f"unknown material {mat!r} (defined: {', '.join(materials)})")
         if plies and outline is None and plies[-1].outline is None and length > plies[-1].length:
-            ck.fail(_join(k, "length"), f"{length} m is longer than the ply below it "
+            ck.fail(join_key(k, "length"), f"{length} m is longer than the ply below it "
                                         f"({plies[-1].length} m): each ply must lie on the one below")
         plies.append(Ply(length, angle, t, mat, outline))
-    height = sum(p.thickness for p in plies)
     if planform is not None and plies[0].outline is None and plies[0].length < planform.length * (1 - 1e-9):
         ck.fail("fin.layers[0].length", f"{plies[0].length} m: the first ply covers the whole planform "
                                         f"({planform.length} m long)")
+    return planform, plies
 
-    section = ck.choice(cfg["section"], "section", ("plane-strain", "plane-stress"))
-    rho0 = ck.number(cfg["water"]["density"], "water.density", positive=True)
-    c0 = ck.number(cfg["water"]["sound_speed"], "water.sound_speed", positive=True)
-    water_solver = ck.choice(cfg["water"]["solver"], "water.solver", WATER_SOLVERS)
-    nu = ck.number(cfg["water"]["viscosity"], "water.viscosity", positive=True)
 
-    L = ck.number(cfg["pool"]["length"], "pool.length", positive=True)
-    H = ck.number(cfg["pool"]["depth"], "pool.depth", positive=True)
-    b = cfg["pool"]["boundaries"]
-    user_pool = data.get("pool") or {}
+def _pool(ck: Checker, p: dict, user_pool: dict, model: str) -> Pool:
+    """`pool`: its size and its sides."""
+    L = ck.number(p["length"], "pool.length", positive=True)
+    H = ck.number(p["depth"], "pool.depth", positive=True)
+    b = p["boundaries"]
     if model == "2d":      # (a resolved 2D config carries their defaults: only other values are refused)
         if user_pool.get("width", DEFAULTS["pool"]["width"]) != DEFAULTS["pool"]["width"]:
             ck.fail("pool.width", "only for model: 3d (the 2D pool has no width)")
         for k in ("front", "back"):
             if (user_pool.get("boundaries") or {}).get(k, "rigid") != "rigid":
                 ck.fail(f"pool.boundaries.{k}", "only for model: 3d (the 2D pool has no front or back)")
-    W = ck.number(cfg["pool"]["width"], "pool.width", positive=True) if model == "3d" else None
+    W = ck.number(p["width"], "pool.width", positive=True) if model == "3d" else None
     bounds = {s: ck.choice(b[s], f"pool.boundaries.{s}", BOUNDARY_KINDS) for s in (SIDES if model == "2d" else SIDES_3D)}
+    return Pool(L, H, bounds, W)
 
+
+def _placement(ck: Checker, f: dict, pool: Pool, plies: list[Ply], planform: Planform | None,
+               model: str) -> tuple[tuple[float, float], tuple[float, float]]:
+    """`fin.root` (the bottom-left corner of ply 1 in the pool) and `fin.pivot` (the ankle)."""
+    L, H = pool.length, pool.depth
+    height = sum(p.thickness for p in plies)
     root = ck.point(f["root"], "fin.root", "center")
     if root is None:
         root = ((L - plies[0].length) / 2, H / 2 - height / 2)
@@ -828,15 +876,19 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     if model == "2d" and not (0 < x0 and x0 + plies[0].length < L and 0 < y0 and y0 + height < H):
         if height > THICK * plies[0].length:
             # a thickness in mm for m (the seed's 5.8 mm is 0.7 % of its 0.8 m)
-            given = [i for i, lay in enumerate(layers) if "thickness" in lay]
+            given = [i for i, lay in enumerate(f["layers"]) if "thickness" in lay]
             ck.fail(f"fin.layers[{given[0]}].thickness" if given else "fin.thickness",
                     f"the plies are {height:g} m thick, over {THICK:.0%} of the fin's length {plies[0].length:g} m, "
                     "and do not fit the pool: thicknesses are in metres (5.8e-3 for 5.8 mm)")
         ck.fail("fin.root", f"the fin [{x0:g}, {x0 + plies[0].length:g}] x [{y0:g}, {y0 + height:g}] m "
                             f"must lie inside the pool [0, {L:g}] x [0, {H:g}] m without touching a side")
     pivot = _pivot(ck, f["pivot"], (x0, y0 + height / 2), plies[0].length if planform is None else planform.length)
+    return (x0, y0), pivot
 
-    m = cfg["mesh"]
+
+def _mesh_sizes(ck: Checker, m: dict, user_mesh: dict, model: str, plies: list[Ply],
+                planform: Planform | None) -> MeshSizes:
+    """`mesh`: the element sizes on the fin and in the pool."""
     thinnest = min(p.thickness for p in plies)
     if m["fin_size"] == "auto":
         # 2D: two elements through the thinnest ply; 3D: the plate's element size in its plane.
@@ -846,7 +898,6 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
         if model == "2d" and fin_size > thinnest:
             ck.fail("mesh.fin_size", f"{fin_size:g} m is larger than the thinnest ply "
                                      f"({thinnest:g} m): at least one element through every ply")
-    user_mesh = data.get("mesh") or {}
     if model == "3d" and "far_size" not in user_mesh:
         m["far_size"] = "auto"
     if m["far_size"] == "auto":
@@ -869,29 +920,28 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     if edge_refine < 1:
         ck.fail("mesh.edge_refine", f"{edge_refine:g}: at least 1 (the outline's elements are fin_size / edge_refine)")
     edge_slope = ck.number(m["edge_slope"], "mesh.edge_slope", positive=True)
+    return MeshSizes(fin_size, far, grading, edge_refine, edge_slope, far_slope)
 
-    mc = cfg["mesh_check"]
-    if not isinstance(mc["enabled"], bool):
-        ck.fail("mesh_check.enabled", f"expected true or false, got {_typename(mc['enabled'])}")
-    refine = ck.number(mc["refine"], "mesh_check.refine", lo=1, hi=4, lo_open=True)
-    mesh_check = MeshCheck(mc["enabled"], refine)
 
-    modes = ck.integer(cfg["modal"]["modes"], "modal.modes", 1)
-    media = cfg["modal"]["media"]
+def _modal(ck: Checker, md: dict) -> tuple[int, tuple[str, ...]]:
+    """`modal`: how many modes, in which media."""
+    modes = ck.integer(md["modes"], "modal.modes", 1)
+    media = md["media"]
     if isinstance(media, str):
         media = [media]
     if not isinstance(media, list) or not media:
         ck.fail("modal.media", f"expected a list of {', '.join(MEDIA)}")
-    media = tuple(ck.choice(md, f"modal.media[{i}]", MEDIA) for i, md in enumerate(media))
+    return modes, tuple(ck.choice(x, f"modal.media[{i}]", MEDIA) for i, x in enumerate(media))
 
 
-    d = cfg["dynamic"]
+def _dynamic(ck: Checker, d: dict) -> Dynamic:
+    """`dynamic`: the kick, the time stepping and the damping of `fin dynamic`."""
     kinematics = _kinematics(ck, d["kinematics"], "dynamic.kinematics")
     duration = ck.number(d["duration"], "dynamic.duration", positive=True)
     dt = ck.number(d["time_step"], "dynamic.time_step", positive=True)
     if dt >= duration:
         ck.fail("dynamic.time_step", f"must be below dynamic.duration ({duration:g} s)")
-    dyn = Dynamic(
+    return Dynamic(
         kinematics, duration, dt,
         ck.choice(d["scheme"], "dynamic.scheme", ("newmark", "generalized-alpha")),
         ck.number(d["rho_inf"], "dynamic.rho_inf", lo=0, hi=1),
@@ -902,15 +952,22 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
         ck.choice(d["solver"], "dynamic.solver", ("reduced", "full")),
         ck.number(d["tolerance"], "dynamic.tolerance", lo=0, hi=1, lo_open=True, hi_open=True),
     )
-    st = cfg["static"]
+
+
+def _static(ck: Checker, st: dict) -> StaticLoads:
+    """`static`: the loads of `fin static`."""
     tf = st["tip_force"]
     if not isinstance(tf, (list, tuple)) or len(tf) != 2:
         ck.fail("static.tip_force", "expected a force [F_x, F_y] in N per metre of span")
     if not isinstance(st["gravity"], bool):
         ck.fail("static.gravity", f"expected true or false, got {_typename(st['gravity'])}")
-    static = StaticLoads((ck.number(tf[0], "static.tip_force[0]"), ck.number(tf[1], "static.tip_force[1]")),
-                         ck.number(st["pressure"], "static.pressure"), st["gravity"],
-                         ck.number(st["tip_moment"], "static.tip_moment"))
+    return StaticLoads((ck.number(tf[0], "static.tip_force[0]"), ck.number(tf[1], "static.tip_force[1]")),
+                       ck.number(st["pressure"], "static.pressure"), st["gravity"],
+                       ck.number(st["tip_moment"], "static.tip_moment"))
+
+
+def _swim(ck: Checker, cfg: dict, model: str) -> tuple[Swim, Swimmer]:
+    """`swim` (the stream, the wake, the kick of `fin swim`) and `swimmer`."""
     sw = cfg["swim"]
 
     def auto_int(key, lo, hi):
@@ -938,26 +995,11 @@ def build_case(data: dict, source: str, default_name: str = "case") -> Case:
     if not isinstance(sw["leading_edge_suction"], bool):
         ck.fail("swim.leading_edge_suction", f"expected true or false, got {_typename(sw['leading_edge_suction'])}")
     given = {k: v for k, v in sw["kinematics"].items() if v is not None}
-    swim_kin = _kinematics(ck, {**d["kinematics"], **given}, "swim.kinematics") if given else None
+    swim_kin = _kinematics(ck, {**cfg["dynamic"]["kinematics"], **given}, "swim.kinematics") if given else None
     speed = SELF_PROPELLED_START if self_propelled else ck.number(sw["speed"], "swim.speed", positive=True)
     swim = Swim(speed, auto_int("cycles", 1, 1000),
                 auto_int("steps_per_cycle", 8, 100000), ck.choice(sw["wake"], "swim.wake", WAKES),
                 sw["leading_edge_suction"], ck.choice(sw["friction"], "swim.friction", FRICTIONS),
                 auto_int("panels", 2, 200), ck.integer(sw["basis"], "swim.basis", 1), swim_kin,
                 ck.number(sw["wake_length"], "swim.wake_length", positive=True), self_propelled, power)
-    output = cfg["output"]
-    if not isinstance(output, str) or not output:
-        ck.fail("output", "expected a file path such as results/{name}.h5")
-    try:
-        output.format(name=name)
-    except (KeyError, IndexError, ValueError):
-        ck.fail("output", "only the placeholder {name} is known")
-
-    return Case(
-        name=name, source=source, model=model,
-        fin=Fin(tuple(plies), (x0, y0), pivot, planform, ck.choice(f["deflection"], "fin.deflection", DEFLECTIONS)),
-        materials=materials, section=section, water_density=rho0, sound_speed=c0, water_solver=water_solver,
-        pool=Pool(L, H, bounds, W), mesh=MeshSizes(fin_size, far, grading, edge_refine, edge_slope, far_slope),
-        mesh_check=mesh_check, swim=swim, water_viscosity=nu, swimmer=swimmer,
-        modes=modes, media=media, dynamic=dyn, output=output, resolved=cfg, static=static,
-    )
+    return swim, swimmer

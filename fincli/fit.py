@@ -39,7 +39,7 @@ import scipy.linalg as la
 import yaml
 
 from . import modal
-from .config import ConfigError, Case, _Checker, _join, _read_yaml, get_path, load_case, path_keys, with_values
+from .config import ConfigError, Case, Checker, join_key, read_yaml, get_path, load_case, path_keys, with_values
 from .model import G, System
 
 MEASUREMENT_KEYS = ("case", "medium", "mode", "frequency", "sigma", "static", "deflection")
@@ -90,8 +90,8 @@ def load_fit(case_path: str | Path, path: str | Path, overrides: dict | None = N
     `case:`, other cases are relative to the measurement file; `overrides` apply to each."""
     path = Path(path)
     source = str(path)
-    data = _read_yaml(path, source)
-    ck = _Checker(source)
+    data = read_yaml(path, source)
+    ck = Checker(source)
     ck.keys(data, ["parameters", "measurements"], "")
     for k in ("parameters", "measurements"):
         if k not in data:
@@ -112,7 +112,7 @@ def load_fit(case_path: str | Path, path: str | Path, overrides: dict | None = N
         lo, hi = ck.bounds(spec, key)
         start = None
         if "start" in spec:
-            start = ck.number(spec["start"], _join(key, "start"), lo=lo, hi=hi)
+            start = ck.number(spec["start"], join_key(key, "start"), lo=lo, hi=hi)
         pars.append(Parameter(p, lo, hi, start))
     meas = data["measurements"]
     if not isinstance(meas, list) or not meas:
@@ -125,30 +125,30 @@ def load_fit(case_path: str | Path, path: str | Path, overrides: dict | None = N
         cpath = Path(case_path) if "case" not in m else (path.parent / str(m["case"]))
         if cpath not in cases:
             if not cpath.exists():
-                ck.fail(_join(key, "case"), f"file not found ({cpath})")
+                ck.fail(join_key(key, "case"), f"file not found ({cpath})")
             cases[cpath] = load_case(cpath, overrides)
         case = cases[cpath]
-        sigma = ck.number(m.get("sigma"), _join(key, "sigma"), positive=True) if "sigma" in m else \
-            ck.fail(_join(key, "sigma"), "required: the measurement's standard deviation")
+        sigma = ck.number(m.get("sigma"), join_key(key, "sigma"), positive=True) if "sigma" in m else \
+            ck.fail(join_key(key, "sigma"), "required: the measurement's standard deviation")
         if "static" in m:
             if m["static"] != "tip":
-                ck.fail(_join(key, "static"), "the static measurement is 'tip' (the tip's deflection)")
+                ck.fail(join_key(key, "static"), "the static measurement is 'tip' (the tip's deflection)")
             for bad in ("medium", "mode", "frequency"):
                 if bad in m:
-                    ck.fail(_join(key, bad), "a static measurement has a deflection, not a frequency")
+                    ck.fail(join_key(key, bad), "a static measurement has a deflection, not a frequency")
             if "deflection" not in m:
-                ck.fail(_join(key, "deflection"), "required: the tip's deflection under the case's static loads [m]")
-            out.append(Measurement(cpath, "static", 0, ck.number(m["deflection"], _join(key, "deflection")),
+                ck.fail(join_key(key, "deflection"), "required: the tip's deflection under the case's static loads [m]")
+            out.append(Measurement(cpath, "static", 0, ck.number(m["deflection"], join_key(key, "deflection")),
                                    sigma, key))
             continue
         for req in ("medium", "mode", "frequency"):
             if req not in m:
-                ck.fail(_join(key, req), "required")
-        medium = ck.choice(m["medium"], _join(key, "medium"), ("vacuum", "water"))
-        mode = ck.integer(m["mode"], _join(key, "mode"), 1)
+                ck.fail(join_key(key, req), "required")
+        medium = ck.choice(m["medium"], join_key(key, "medium"), ("vacuum", "water"))
+        mode = ck.integer(m["mode"], join_key(key, "mode"), 1)
         if mode > case.modes:
-            ck.fail(_join(key, "mode"), f"mode {mode} is beyond modal.modes ({case.modes}) of {cpath}")
-        out.append(Measurement(cpath, medium, mode, ck.number(m["frequency"], _join(key, "frequency"), positive=True),
+            ck.fail(join_key(key, "mode"), f"mode {mode} is beyond modal.modes ({case.modes}) of {cpath}")
+        out.append(Measurement(cpath, medium, mode, ck.number(m["frequency"], join_key(key, "frequency"), positive=True),
                                sigma, key))
     for prm in pars:
         for cpath, case in cases.items():

@@ -25,7 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..config import Case, ConfigError, _Checker, _join, _read_yaml, load_case, path_keys, with_values
+from ..config import Case, ConfigError, Checker, join_key, read_yaml, load_case, path_keys, with_values
 from .designs import METRICS, Constraint
 
 SAMPLINGS = ("grid", "random", "sobol")
@@ -101,7 +101,7 @@ class Study:
         return tuple(out)
 
 
-def _values(ck: _Checker, spec, key: str, need_num: bool) -> Values:
+def _values(ck: Checker, spec, key: str, need_num: bool) -> Values:
     if isinstance(spec, list):
         if not spec:
             ck.fail(key, "expected at least one value")
@@ -109,19 +109,19 @@ def _values(ck: _Checker, spec, key: str, need_num: bool) -> Values:
     if isinstance(spec, dict) and "choices" in spec:
         ck.keys(spec, ["choices"], key)
         if not isinstance(spec["choices"], list) or not spec["choices"]:
-            ck.fail(_join(key, "choices"), "expected a list of values")
+            ck.fail(join_key(key, "choices"), "expected a list of values")
         return Values(choices=tuple(spec["choices"]))
     ck.keys(spec, ["from", "to", "num"], key)
     lo, hi = ck.bounds(spec, key, " (or give a list of values)")
     num = None
     if "num" in spec:
-        num = ck.integer(spec["num"], _join(key, "num"), 1)
+        num = ck.integer(spec["num"], join_key(key, "num"), 1)
     elif need_num:
-        ck.fail(_join(key, "num"), "required for grid sampling: how many values from .. to")
+        ck.fail(join_key(key, "num"), "required for grid sampling: how many values from .. to")
     return Values(lo=lo, hi=hi, num=num)
 
 
-def check_path(ck: _Checker, case: Case, path: str, key: str, example) -> None:
+def check_path(ck: Checker, case: Case, path: str, key: str, example) -> None:
     """A key path the case has (or may have: a key with a default, such as a ply's
     thickness); the value itself is checked per design."""
     try:
@@ -140,8 +140,8 @@ def check_path(ck: _Checker, case: Case, path: str, key: str, example) -> None:
 def load_study(path: str | Path) -> Study:
     path = Path(path)
     source = str(path)
-    data = _read_yaml(path, source)
-    ck = _Checker(source)
+    data = read_yaml(path, source)
+    ck = Checker(source)
     ck.keys(data, ["base", "vary", "sampling", "samples", "seed", "analyses", "optimize"], "")
     if "base" not in data:
         ck.fail("base", "required: the case every design starts from")
@@ -185,7 +185,7 @@ def load_study(path: str | Path) -> Study:
     return study
 
 
-def _optimize(ck: _Checker, spec, base: Case, study: Study) -> Optimize:
+def _optimize(ck: Checker, spec, base: Case, study: Study) -> Optimize:
     ck.keys(spec, ["variables", "objectives", "constraints", "trials", "sampler", "seed"], "optimize")
     for k in ("variables", "objectives"):
         if k not in spec:
@@ -197,7 +197,7 @@ def _optimize(ck: _Checker, spec, base: Case, study: Study) -> Optimize:
         key = f"optimize.variables.{p}"
         val = _values(ck, v, key, need_num=False)
         if val.num is not None:
-            ck.fail(_join(key, "num"), "an optimisation variable is a range or choices, not a grid")
+            ck.fail(join_key(key, "num"), "an optimisation variable is a range or choices, not a grid")
         check_path(ck, base, str(p), key, val.choices[0] if val.choices else val.lo)
         variables[str(p)] = val
     obj = spec["objectives"]
