@@ -17,7 +17,7 @@ def _strip() -> Kind:
     from .meshing import strip
 
     def figure(mesh, path, title=""):
-        from .report import figure_mesh
+        from .report.plots import figure_mesh
 
         return figure_mesh(mesh, path, title)
 
@@ -36,7 +36,7 @@ def _plate() -> Kind:
         return pool.add_water(s, meshes["pool"]) if water else s
 
     def figure(mesh, path, title=""):
-        from .report import figure_planform_mesh
+        from .report.plots import figure_planform_mesh
 
         return figure_planform_mesh(mesh, path, title)
 

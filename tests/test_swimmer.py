@@ -225,7 +225,7 @@ def test_cruise_sweeps_rank_the_fins_at_one_power(tmp_path):
     interpolation between sweep points gives exactly."""
     from pathlib import Path
 
-    from fincli import report
+    from fincli.report import cruise
     from fincli.study.spec import load_study
 
     root = Path(__file__).resolve().parents[1]
@@ -236,16 +236,16 @@ def test_cruise_sweeps_rank_the_fins_at_one_power(tmp_path):
     freqs = [0.15, 0.2, 0.25, 0.3, 0.35]
     for name, (k, c) in fins.items():
         _cruise_study(tmp_path / f"{name}-cruise", name, k, c, freqs)
-    curves = [report.study_cruise_curve(tmp_path / f"{n}-cruise") for n in fins]
-    power, levels = report.power_levels(curves)
+    curves = [cruise.study_cruise_curve(tmp_path / f"{n}-cruise") for n in fins]
+    power, levels = cruise.power_levels(curves)
     lo, hi = 900.0 * 0.15 ** 3, 400.0 * 0.35 ** 3                # the range both fins reach
     assert lo <= power <= hi and len(levels) == 5
     assert 400.0 * 0.15 ** 3 < min(levels) and max(levels) < 900.0 * 0.35 ** 3       # within what either reaches
     for cv, (k, c) in zip(curves, fins.values()):
-        q = report.at_power(cv, power)
+        q = cruise.at_power(cv, power)
         assert q["U"] == pytest.approx(c * (power / k) ** (1 / 3), rel=1e-12)
         assert q["f"] == pytest.approx((power / k) ** (1 / 3), rel=1e-12)
-        assert report.at_power(cv, 2 * 400.0 * 0.35 ** 3 + 900.0) is None      # beyond the sweep
+        assert cruise.at_power(cv, 2 * 400.0 * 0.35 ** 3 + 900.0) is None      # beyond the sweep
     r = fin("report", *[tmp_path / f"{n}-cruise" for n in fins], "-o", tmp_path / "rep")
     assert r.returncode == 0, r.stderr
     text = (tmp_path / "rep" / "README.md").read_text()

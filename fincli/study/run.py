@@ -269,13 +269,13 @@ def _optimize(study: Study, out: Path, eng, keep: bool, resume: bool, progress, 
 
 def pareto_plot(out: Path, rows, front, objectives: dict, feasible) -> Path | None:
     """The trials in the objectives' plane (the first two), the Pareto set marked."""
-    from ..report import _mpl, _save
+    from ..report.plots import pyplot, save
 
     names = list(objectives)
     ok = [r for r in rows if r.get("status") == "ok"]
     if not ok:
         return None
-    plt = _mpl()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4.5), constrained_layout=True)
     x = names[0]
     y = names[1] if len(names) > 1 else "mass"
@@ -288,4 +288,4 @@ def pareto_plot(out: Path, rows, front, objectives: dict, feasible) -> Path | No
     ax.set_ylabel(f"{y} [{ds.METRICS[y][0]}]" + (f" ({objectives[y]})" if y in objectives else ""))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, out / "pareto.png")
+    return save(fig, out / "pareto.png")

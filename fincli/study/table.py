@@ -85,14 +85,14 @@ def read(out: Path) -> list[dict]:
 
 def plots(out: Path, rows: list[dict], keys: list, metrics: tuple) -> list[Path]:
     """One PNG per varied key: each metric against it, failed designs left out."""
-    from ..report import _mpl, _save
+    from ..report.plots import pyplot, save
 
     ok = [r for r in rows if r.get("status") == "ok"]
     mets = [m for m in METRICS if m in metrics]
     written = []
     if not ok:
         return written
-    plt = _mpl()
+    plt = pyplot()
     for k in keys:
         fig, axes = plt.subplots(len(mets), 1, figsize=(6, 2.2 * len(mets)), sharex=True, squeeze=False,
                                  constrained_layout=True)
@@ -107,7 +107,7 @@ def plots(out: Path, rows: list[dict], keys: list, metrics: tuple) -> list[Path]
         fig.suptitle(f"metrics against {k} ({len(ok)} designs)", fontsize=10)
         safe = k.replace("[", "_").replace("]", "").replace(".", "_")
         path = out / "plots" / f"{safe}.png"
-        written.append(_save(fig, path))
+        written.append(save(fig, path))
     return written
 
 
