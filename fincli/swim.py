@@ -145,6 +145,7 @@ class SheetFlow:
         self.tip_xi = np.array([x_le + self.c, y_le])
         self.describe = f"sheet of {self.sheet.n_terms} terms"
         self.panels = self.sheet.n_terms
+        self.resolution = {"panels": self.panels}
 
     def frame(self) -> dict:
         return _frame(self.stream, self.sheet, self.structure)
@@ -186,7 +187,8 @@ class LatticeFlow:
                                stream3d.MERGE_AFTER)
         self.tip_xi = np.array([x_r + self.c, y_p])
         self.describe = f"lattice of {nc} x {ns} rings, the wake kept for {sw.wake_length:g} chords"
-        self.panels = nc * ns
+        self.panels = nc                   # swim.panels' meaning: the rings along the chord
+        self.resolution = {"panels": nc, "spanwise_rings": ns, "rings": nc * ns}
         mid = 0.5 * (root.min() + root.max())
         self.line = np.column_stack([np.linspace(0.0, self.c, 33), np.full(33, mid)])
         self.outline = np.vstack([outline, outline[:1]])
@@ -255,6 +257,7 @@ class CurvedSheetFlow:
                          f"({self.rom_info['linear']} + {self.rom_info['derivatives']} vectors, the force on "
                          f"{self.rom_info['sample']} elements)")
         self.panels = self.sheet.n_terms
+        self.resolution = {"panels": self.panels}
         self.states = []
 
     def frame(self) -> dict:
@@ -316,7 +319,8 @@ class DeformedLatticeFlow(LatticeFlow):
         self.describe = (f"lattice of {nc} x {ns} rings on the deformed plate, the wake kept for {sw.wake_length:g} "
                          f"chords, large deflection ({self.rom_info['linear']} + {self.rom_info['derivatives']} "
                          f"vectors, the force on {self.rom_info['sample']} elements)")
-        self.panels = nc * ns
+        self.panels = nc                   # swim.panels' meaning: the rings along the chord
+        self.resolution = {"panels": nc, "spanwise_rings": ns, "rings": nc * ns}
         mid = 0.5 * (root.min() + root.max())
         self.line = np.column_stack([np.linspace(0.0, self.c, 33), np.full(33, mid)])
         self.outline = np.vstack([outline, outline[:1]])
@@ -497,7 +501,7 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
     A = float(np.ptp(te[sel]))
     q = 0.5 * rho * U ** 2 * S
     attrs = {
-        "speed": U, "cycles": cycle, "steps_per_cycle": spc, "time_step": dt, "panels": fl.panels,
+        "speed": U, "cycles": cycle, "steps_per_cycle": spc, "time_step": dt, **fl.resolution,
         "stream": fl.describe,
         "basis_size": st.size, "wake": sw.wake, "leading_edge_suction": sw.leading_edge_suction,
         "friction_model": sw.friction, "reference_area": S, "reference_length": c,
