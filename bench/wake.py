@@ -49,9 +49,10 @@ def run(aspect: float, cycles: int | None) -> dict:
                     1000.0, dt, max_age=math.ceil(40 * c / (U * dt)), merge_after=s3.MERGE_AFTER)
     setup = time.perf_counter() - t0
     parts = {"wake sum": 0.0, "newest stretch": 0.0, "solve": 0.0}
-    timed = {"wake sum": (s3.Stream3D, "wake_velocity"), "newest stretch": (s3.Stream3D, "newest_velocity"),
-             "solve": (s3.StepSolver, "solve")}
-    originals = {k: getattr(cls, name) for k, (cls, name) in timed.items()}
+    timed = {"wake sum": [(s3.Stream3D, "wake_velocity")],
+             "newest stretch": [(s3.Stream3D, "newest_velocity"), (s3.Stream3D, "newest_at")],
+             "solve": [(s3.StepSolver, "solve")]}
+    originals = {(cls, name): getattr(cls, name) for pairs in timed.values() for cls, name in pairs}
 
     def clock(key, fn):
         def wrapped(*a, **kw):
@@ -61,8 +62,9 @@ def run(aspect: float, cycles: int | None) -> dict:
             return out
         return wrapped
 
-    for key, (cls, name) in timed.items():
-        setattr(cls, name, clock(key, originals[key]))
+    for key, pairs in timed.items():
+        for cls, name in pairs:
+            setattr(cls, name, clock(key, originals[cls, name]))
     means, n = [], 0
     t0 = time.perf_counter()
     try:
@@ -82,10 +84,10 @@ def run(aspect: float, cycles: int | None) -> dict:
                 if len(means) >= swim.MAX_CYCLES:
                     break
     finally:
-        for key, (cls, name) in timed.items():
-            setattr(cls, name, originals[key])
+        for (cls, name), fn in originals.items():
+            setattr(cls, name, fn)
     wall = time.perf_counter() - t0
-    segs = len(s._wake_segments(s.world(s.body["rings"][-1], n * dt))[0])
+    segs = len(s.wake_segments(s.world(s.body["rings"][-1], n * dt))[0])
     return {"AR": aspect, "rings": L.size, "segments": segs, "targets": L.size + len(s.seg_at), "steps": n,
             "cycles": len(means), "setup": setup, "wall": wall, "per_step": wall / n,
             "parts": {k: v / n for k, v in parts.items()}, "factorisations": s.solver.factorisations,

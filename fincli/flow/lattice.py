@@ -282,3 +282,70 @@ def _weighted_rings(P, A, R0, C2, R, C, W, out):
                     s0, s1, s2 = i * C, ns + i * (C + 1), (i + 1) * C
                     for j in range(C):
                         out[a, p, k, j] += w * (u[k, s0 + j] + u[k, s1 + j] - u[k, s2 + j] - u[k, s1 + j + 1])
+
+
+def grid_velocity(P: np.ndarray, grid: np.ndarray, G_span: np.ndarray, G_stream: np.ndarray, core: float) -> np.ndarray:
+    """Velocity (n, 3) at points P (n, 3) of a corner grid's lines (rows + 1, cols + 1, 3): the
+    spanwise segments (i, j + 1) -> (i, j) at circulations G_span (rows + 1, cols) and the
+    streamwise (i, j) -> (i + 1, j) at G_stream (rows, cols + 1), each with the core of
+    `velocity`. The same law and sum as `velocity` of those segments, but each grid point's
+    distance from a point is taken once for the up to four segments that meet there, not once
+    per segment end: a quarter of the square roots (`python bench/swim3d.py`)."""
+    g = _f(grid)
+    out = np.zeros((len(P), 3))
+    if g.shape[0] < 1 or g.shape[1] < 2 or len(P) == 0:
+        return out
+    ds = g[:, :-1] - g[:, 1:]                                       # spanwise vectors B - A
+    dt = g[1:] - g[:-1]                                             # streamwise vectors
+    c2 = core ** 2
+    _grid(_f(P), _f(np.moveaxis(g, -1, 0)), _f(G_span) / (4.0 * np.pi), _f(G_stream) / (4.0 * np.pi),
+          c2 * np.einsum("ijk,ijk->ij", ds, ds), c2 * np.einsum("ijk,ijk->ij", dt, dt), out)
+    return out
+
+
+@numba.njit(cache=True, fastmath=True, inline="always")
+def _pair(ax, ay, az, ia, bx, by, bz, ib, c2):
+    """One segment A -> B seen from a point, given r1 = P - A (ax, ay, az) and r2 = P - B and
+    their inverse lengths ia, ib (0 at a zero length): the unit-circulation factor times r1 x r2,
+    as `_segment` gives it (r0 = r1 - r2)."""
+    cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    rx, ry, rz = ax - bx, ay - by, az - bz
+    dot = rx * (ax * ia - bx * ib) + ry * (ay * ia - by * ib) + rz * (az * ia - bz * ib)
+    den = cx * cx + cy * cy + cz * cz + c2
+    k = dot / (den + 1e-300)
+    return k * cx, k * cy, k * cz
+
+
+@numba.njit(cache=True, fastmath=True, parallel=True)
+def _grid(P, g, Gs, Gt, C2s, C2t, out):
+    """`grid_velocity`'s sum: g (3, rows + 1, cols + 1); Gs, Gt the circulations over 4 pi;
+    C2s, C2t the core terms core^2 |r0|^2 of the spanwise and streamwise segments (a segment of
+    no length gives nothing)."""
+    R1, C1 = g.shape[1], g.shape[2]
+    for p in numba.prange(P.shape[0]):
+        px, py, pz = P[p, 0], P[p, 1], P[p, 2]
+        dx, dy, dz, inv = np.empty(C1), np.empty(C1), np.empty(C1), np.empty(C1)
+        ex, ey, ez, jnv = np.empty(C1), np.empty(C1), np.empty(C1), np.empty(C1)
+        u = v = w = 0.0
+        for i in range(R1):
+            for j in range(C1):
+                x, y, z = px - g[0, i, j], py - g[1, i, j], pz - g[2, i, j]
+                s = x * x + y * y + z * z
+                dx[j], dy[j], dz[j] = x, y, z
+                inv[j] = 1.0 / np.sqrt(s + 1e-300)         # (a point on the grid: r = 0, r / |r| = 0)
+            gs, cs = Gs[i], C2s[i]
+            for j in range(C1 - 1):                       # spanwise: (i, j + 1) -> (i, j)
+                a, b, c = _pair(dx[j + 1], dy[j + 1], dz[j + 1], inv[j + 1], dx[j], dy[j], dz[j], inv[j], cs[j])
+                u += gs[j] * a
+                v += gs[j] * b
+                w += gs[j] * c
+            if i > 0:
+                gt, ct = Gt[i - 1], C2t[i - 1]
+                for j in range(C1):                       # streamwise: (i - 1, j) -> (i, j)
+                    a, b, c = _pair(ex[j], ey[j], ez[j], jnv[j], dx[j], dy[j], dz[j], inv[j], ct[j])
+                    u += gt[j] * a
+                    v += gt[j] * b
+                    w += gt[j] * c
+            for j in range(C1):
+                ex[j], ey[j], ez[j], jnv[j] = dx[j], dy[j], dz[j], inv[j]
+        out[p, 0], out[p, 1], out[p, 2] = u, v, w

@@ -52,6 +52,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sl
+import scipy.sparse as sp
 from scipy.sparse.linalg import LinearOperator, gmres
 
 from . import lattice as lat
@@ -128,7 +129,6 @@ class Stream3D:
         u = lat.ring_velocity(P, self.body["rings"], self.core).reshape(len(P), nc * ns, 3)
         self.A = u[..., 1]                                            # normal = y in the fin frame
         self.segments = self._bound_segments()
-        self.seg_unit = lat.ring_velocity(self.seg_at, self.body["rings"], self.core).reshape(len(self.seg_at), nc * ns, 3)
         N = nc * ns
         idx = np.arange(N).reshape(nc, ns)
         self.te = idx[-1]                                             # the trailing-edge rings
@@ -142,6 +142,7 @@ class Stream3D:
         self.wake_pts = te0[None]                                     # (rows + 1, ns + 1, 3)
         self.wake_G = np.zeros((0, ns))
         self.wake_dur = np.zeros(0, int)                              # steps each row spans
+        self._M = None                                                # the step's matrix, kept
 
     # -- geometry
 
@@ -196,6 +197,7 @@ class Stream3D:
                 rows.append(r)
                 lead.append(False)
         self.seg_rows = np.array(rows)
+        self.seg_sparse = sp.csr_matrix(self.seg_rows)                # (two entries a row at most)
         self.seg_lead = np.array(lead)
         self.seg_at = self.fin_points(self.lattice.segment_points)          # where each one's force is taken
         self.seg_l = np.array(B) - np.array(A)                        # each one's vector, fin frame
@@ -227,18 +229,21 @@ class Stream3D:
         j = np.arange(1, self.sub + 1) - 0.5
         return np.concatenate([te[None], te[None] + (j / self.sub)[:, None, None] * (S0 - te)[None]])
 
-    def _wake_segments(self, te: np.ndarray):
-        """The stored wake's net segments (A, B, G) in the world frame."""
-        G = self.wake_G
-        rows = len(G)
-        if rows == 0:
+    def wake_grid(self, te: np.ndarray):
+        """The stored wake as a grid of lines in the world frame: its corner points P (rows + 1,
+        ns + 1, 3) (`_lines`), the circulations of its spanwise segments (rows + 1, ns), line i
+        the difference of the rows beside it, and of its streamwise ones (rows, ns + 1), column
+        j the difference of the columns beside it; (None, ...) before anything is shed."""
+        if len(self.wake_G) == 0:
+            return None, np.zeros((0, self.ns)), np.zeros((0, self.ns + 1))
+        return (self._lines(te), *_line_circulations(self.wake_G))
+
+    def wake_segments(self, te: np.ndarray):
+        """The stored wake's segments (A, B, G) in the world frame: `wake_grid`'s lines."""
+        P, span, stream = self.wake_grid(te)
+        if P is None:
             return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
-        P = self._lines(te)
-        Gp = np.vstack([np.zeros((1, self.ns)), G, np.zeros((1, self.ns))])
-        span = (Gp[1:] - Gp[:-1])                                     # lines 0..rows: G_i - G_{i-1}
         sA, sB = P[:, 1:].reshape(-1, 3), P[:, :-1].reshape(-1, 3)
-        Gs = np.hstack([np.zeros((rows, 1)), G, np.zeros((rows, 1))])
-        stream = Gs[:, 1:] - Gs[:, :-1]                               # columns 0..ns per row
         tA, tB = P[:-1].reshape(-1, 3), P[1:].reshape(-1, 3)
         return (np.vstack([sA, tA]), np.vstack([sB, tB]), np.concatenate([span.ravel(), stream.ravel()]))
 
@@ -251,11 +256,24 @@ class Stream3D:
         G_last = self.wake_G[0] if len(self.wake_G) else np.zeros(self.ns)
         return u_new, np.einsum("pjk,j->pk", u_last, G_last)
 
+    def bound_velocity(self, G: np.ndarray) -> np.ndarray:
+        """The bound rings' velocity at the segments' force points, in the fin frame, with the
+        rings at G (N,) (each segment's own point gets none of it)."""
+        return lat.grid_velocity(self.seg_at, self.body["rings"], *_line_circulations(G.reshape(self.nc, self.ns)),
+                                 self.core)
+
+    def newest_at(self, X: np.ndarray, te: np.ndarray, G_te: np.ndarray) -> np.ndarray:
+        """The newest stretch's velocity at world points X with the trailing-edge rings at G_te:
+        `newest_velocity`'s two parts summed, as one grid's sum."""
+        k = (np.arange(self.sub) / self.sub)[:, None]
+        G_last = self.wake_G[0] if len(self.wake_G) else np.zeros(self.ns)
+        return lat.grid_velocity(X, self._newest(te), *_line_circulations((1 - k) * G_te + k * G_last), self.core)
+
     def wake_velocity(self, X: np.ndarray, te: np.ndarray) -> np.ndarray:
-        """The stored wake's velocity at world points X, the trailing edge at te."""
-        A, B, G = self._wake_segments(te)
-        keep = G != 0
-        return lat.velocity(X, A[keep], B[keep], G[keep], self.core) if keep.any() else np.zeros_like(X)
+        """The stored wake's velocity at world points X, the trailing edge at te (the grid's sum,
+        `lattice.grid_velocity`)."""
+        P, span, stream = self.wake_grid(te)
+        return lat.grid_velocity(X, P, span, stream, self.core) if P is not None else np.zeros_like(X)
 
     def _bdf(self, hist):
         return bdf(hist, self.dt)
@@ -274,27 +292,30 @@ class Stream3D:
         Xk = self.world(self.body["collocation"].reshape(-1, 3), t)
         mids = self.world(self.seg_at, t)
         te_now = self.world(self.body["rings"][-1], t)
-        vw = self.wake_velocity(np.vstack([Xk, mids]), te_now)
         nk = len(Xk)
-        u_new, v_last = self.newest_velocity(np.vstack([Xk, mids]), te_now)
-        uw, uw_mids = u_new[:nk], u_new[nk:]
-        vw = vw + v_last
-        Q = np.array([U, 0.0, 0.0]) - self._velocity(Xk, t) + vw[:nk]
+        vw = self.wake_velocity(np.vstack([Xk, mids]), te_now)
+        # the newest stretch: per unit circulation of each trailing-edge ring at the no-flux points
+        # (the matrix's columns), summed with the known circulations at the segments' points
+        uw, v_last = self.newest_velocity(Xk, te_now)
+        G_prev = self.G[-1][self.te]
+        Q = np.array([U, 0.0, 0.0]) - self._velocity(Xk, t) + vw[:nk] + v_last
         # the stream along the plate for the plate's loads, linear in G at the step's stream: the
         # newest stretch's pull there taken with the trailing edge's circulation of the step before
         # (left out, it is a piece of the trailing vortices as long as the step, an O(dt) error)
-        v_prev = np.einsum("pjk,j->pk", u_new, self.G[-1][self.te])
-        Qn, Qz = Q @ nrm, (Q + v_prev[:nk]) @ tz
+        v_prev = np.einsum("pjk,j->pk", uw, G_prev)
+        Qn, Qz = Q @ nrm, (Q + v_prev) @ tz
         N = L.size
-        Q_seg = np.array([U, 0.0, 0.0]) - self._velocity(mids, t) + vw[nk:] + v_prev[nk:]
+        Q_seg = np.array([U, 0.0, 0.0]) - self._velocity(mids, t) + vw[nk:] + self.newest_at(mids, te_now, G_prev)
         Qx = Q_seg[:N] @ tx
         m = st.size
-        Aeff = self.A.copy()
-        Aeff[:, self.te] += uw @ nrm
+        if self._M is None or self._M.shape[0] != m + N:
+            self._M = np.empty((m + N, m + N))
+        M = self._M                                                   # (the solver copies what it keeps)
+        M[m:, m:] = self.A
+        M[m:, m + self.te] += uw @ nrm
         bq, rq = self._bdf(self.q)
         bv, rv = self._bdf(self.qd)
         bg, rg = self._bdf(self.G)
-        M = np.zeros((m + N, m + N))
         r = np.zeros(m + N)
         C = st.C
         M[:m, :m] = st.M * (bv * bq) + (C * bq if C is not None else 0.0) + st.K
@@ -303,22 +324,21 @@ class Stream3D:
         # part on every bound segment, rho g_s ((Q_s x l_s) . n) with Q_s the stream along the plate
         # at the segment's own point, and rho dG/dt A over each ring
         l = self.seg_l
-        Ps = rho * ((Q_seg @ tz) * l[:, 0] - (Q_seg @ tx) * l[:, 2])[:, None] * self.seg_rows   # (S, N)
-        loads_G = st.W_s.T @ Ps + st.W_c.T * (rho * area * bg)                              # (m, N)
+        ps = rho * ((Q_seg @ tz) * l[:, 0] - (Q_seg @ tx) * l[:, 2])     # Ps = ps seg_rows (S, N)
+        loads_G = (self.seg_sparse.T @ (st.W_s * ps[:, None])).T + st.W_c.T * (rho * area * bg)     # (m, N)
         M[:m, m:] = -loads_G
         c = self.motion.load_coefficients(t)
         r[:m] = (st.F @ c - st.M @ (bv * rq + rv) - (C @ rq if C is not None else 0.0)
                  + st.W_c.T @ (rho * area * rg))
         M[m:, :m] = -(st.W_k * bq + Qx[:, None] * st.Wx_k + Qz[:, None] * st.Wz_k)
-        M[m:, m:] = Aeff
         r[m:] = -Qn + st.W_k @ rq
         x = self.solver.solve(M, r)
         q, G = x[:m], x[m:]
         qd = bq * q + rq
         dG = bg * G + rg
-        fs, fu = Ps @ G, rho * area * dG                              # the normal forces [N]
+        fs, fu = ps * (self.seg_sparse @ G), rho * area * dG          # the normal forces [N]
         self.q, self.qd, self.G = (self.q + [q])[-2:], (self.qd + [qd])[-2:], (self.G + [G])[-2:]
-        out = self._loads(t, q, qd, G, dG, (fs, fu), O, R, vw[nk:] + np.einsum("pjk,j->pk", uw_mids, G[self.te]))
+        out = self._loads(t, q, qd, G, dG, (fs, fu), O, R, vw[nk:] + self.newest_at(mids, te_now, G[self.te]))
         # shed: the newest row carries the trailing-edge rings' circulation
         self.wake_pts = np.vstack([te_now[None], self.wake_pts])
         self.wake_G = np.vstack([G[self.te][None], self.wake_G])
@@ -361,10 +381,10 @@ class Stream3D:
         a, b = self.segments
         A, B = self.world(a, t), self.world(b, t)
         mid = self.world(self.seg_at, t)
-        gam = self.seg_rows @ G
+        gam = self.seg_sparse @ G
         # the water's velocity relative to each segment: the frame's motion and the plate's own
         V = (np.array([U, 0.0, 0.0]) - self._velocity(mid, t) + v_wake
-             + np.einsum("snk,n->sk", self.seg_unit, G) @ R.T - np.outer(st.W_s @ qd, nrm))
+             + self.bound_velocity(G) @ R.T - np.outer(st.W_s @ qd, nrm))
         Fs = rho * gam[:, None] * np.cross(V, B - A)
         Xc = self.world(self.body["centroid"].reshape(-1, 3), t)
         area = L.area.ravel()
@@ -448,6 +468,16 @@ class StepSolver:
         return sl.lu_solve(self.lu, r)
 
 
+def _line_circulations(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rings' circulations (rows, cols) on a corner grid -> its lines': the spanwise (rows + 1,
+    cols), line i the difference of the rows beside it, and the streamwise (rows, cols + 1),
+    column j the difference of the columns beside it (`lattice.grid_velocity`'s)."""
+    rows, cols = G.shape
+    Gp = np.vstack([np.zeros((1, cols)), G, np.zeros((1, cols))])
+    Gs = np.hstack([np.zeros((rows, 1)), G, np.zeros((rows, 1))])
+    return Gp[1:] - Gp[:-1], Gs[:, 1:] - Gs[:, :-1]
+
+
 def rigid(lattice: Lattice) -> Structure3D:
     """A plate that does not deform (no coordinates): the lattice alone."""
     N = lattice.size
@@ -492,7 +522,7 @@ def steady(lattice: Lattice, alpha: float, U: float = 1.0, rho: float = 1.0, wak
     G = np.linalg.solve(Aeff, -np.full(len(Xk), U * nrm[0]))
     a, b = s.world(s.segments[0], 0.0), s.world(s.segments[1], 0.0)
     at = s.world(s.seg_at, 0.0)
-    V = (np.array([U, 0.0, 0.0]) + np.einsum("snk,n->sk", s.seg_unit, G) @ R.T
+    V = (np.array([U, 0.0, 0.0]) + s.bound_velocity(G) @ R.T
          + lat.velocity(at, wa, wb, np.repeat(G[s.te], 4), s.core))
     F = (rho * (s.seg_rows @ G)[:, None] * np.cross(V, b - a)).sum(axis=0)
     S = float(lattice.area.sum())
