@@ -217,3 +217,39 @@ def test_3d_config_errors():
     with pytest.raises(ConfigError) as e:
         check_pool(wide)
     assert e.value.key == "pool.width" and "narrower than the planform" in e.value.message
+
+
+def test_a_symmetric_planform_is_meshed_as_its_mirror_image():
+    """The shipped planform and plies are their own mirror images about z = 0: the mesh is one
+    half and its image, every point's and element's image in it, joined on the centre line,
+    every element counter-clockwise; a planform with one corner moved is meshed whole; and in
+    a swim of the shipped A-4L in its seed kick the side force, roll and yaw of the symmetric
+    fin fall from 2e-4 of the lift's peak (the whole planform meshed, as before) to round-off
+    (measured: 1e-9, 3e-10, 7e-10; a rigid lattice alone sums to 2e-10)."""
+    from scipy.spatial import cKDTree
+
+    from fincli import swim
+    from fincli.config import load_case, with_values
+    from fincli.meshing.planform import mirror_line
+    from fincli.runs import get_mesh, prepare
+
+    root = Path(__file__).resolve().parents[1]
+    case = load_case(root / "configs" / "3d" / "A-4L.yaml", {"mesh": {"fin_size": 0.04}})
+    assert mirror_line(case) == 0.0
+    mesh, _ = get_mesh(case, root / "meshes", part="fin")
+    P, Q = mesh.points, mesh.quads
+    d, image = cKDTree(P).query(np.column_stack([P[:, 0], -P[:, 1]]))
+    assert d.max() == 0.0
+    assert {tuple(sorted(q)) for q in Q} == {tuple(sorted(image[q])) for q in Q}
+    p = P[Q]
+    assert np.all((p[:, 2, 0] - p[:, 0, 0]) * (p[:, 3, 1] - p[:, 1, 1]) > (p[:, 3, 0] - p[:, 1, 0]) * (p[:, 2, 1] - p[:, 0, 1]))
+    assert len(np.unique(mesh.edges["boundary"])) == len(mesh.edges["boundary"])        # one closed outline
+    skew = [list(x) for x in case.fin.planform.outline]
+    skew[2][1] += 0.02
+    assert mirror_line(with_values(case, {"fin.planform": {"outline": skew}})) is None
+
+    s = prepare(with_values(case, {"swim.cycles": 1, "swim.steps_per_cycle": 64}), root / "meshes", water=False).system
+    h = swim.run(s)[0]["histories"]
+    peak = np.abs(h["lift"]).max()
+    for k in ("side_force", "roll_moment", "yaw_moment"):
+        assert np.abs(h[k]).max() < 1e-8 * peak, k

@@ -5,7 +5,13 @@ boundaries: a straight line across the blade at x = length for a ply given by it
 ply's own polygon for one given by its outline. Each resulting surface is a region of one
 laminate (the plies that cover its centre), so that elements never straddle a ply drop.
 Physical groups: `region<i>` (surfaces), `root` (the edge on x = 0), `tip` (the edges at the
-largest x) and `boundary` (the whole outline). Quadrilaterals by Frontal-Delaunay for quads
+largest x) and `boundary` (the whole outline).
+
+A planform whose outline and ply outlines are their own mirror images about the middle of its
+span (`mirror_line`: every shipped one) is meshed on one half, z above that line, with the
+line as the physical group `mirror`, and the mesh read back is that half and its mirror image,
+joined on the line: so a symmetric fin is symmetric to round-off, and a symmetric kick gives no
+side force, roll or yaw. Quadrilaterals by Frontal-Delaunay for quads
 and Blossom recombination, of size mesh.fin_size; written to `<mesh_dir>/<name>.msh` and reused
 while the planform, the plies and the size stay the same (`meshing.cache`).
 """
@@ -48,7 +54,26 @@ def key_data(case: Case) -> dict:
     f = case.fin
     return {"model": "3d", "planform": [list(pt) for pt in f.planform.outline],
             "plies": [[p.length] if p.outline is None else [list(pt) for pt in p.outline] for p in f.layers],
-            "size": case.mesh.fin_size}
+            "size": case.mesh.fin_size, "mirrored": mirror_line(case) is not None}
+
+
+def mirror_line(case: Case) -> float | None:
+    """z [m] of the line about which the planform and every ply outline are their own mirror
+    images (the middle of the planform's span), or None when one is not."""
+    outline = np.asarray(case.fin.planform.outline, float)
+    zc = 0.5 * (outline[:, 1].min() + outline[:, 1].max())
+    tol = 1e-9 * max(1.0, float(np.ptp(outline, axis=0).max()))
+    polygons = [outline] + [np.asarray(p.outline, float) for p in case.fin.layers if p.outline is not None]
+    return zc if all(_mirrored(P, zc, tol) for P in polygons) else None
+
+
+def _mirrored(P: np.ndarray, zc: float, tol: float) -> bool:
+    """The polygon's corners (those where it turns) mirrored about z = zc are its corners."""
+    a, b = np.roll(P, 1, axis=0) - P, np.roll(P, -1, axis=0) - P
+    turn = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]) > tol * (np.linalg.norm(a, axis=1) + np.linalg.norm(b, axis=1))
+    C = P[turn]
+    M = np.column_stack([C[:, 0], 2 * zc - C[:, 1]])
+    return len(C) > 0 and all(np.min(np.abs(C - m).max(axis=1)) < tol for m in M)
 
 
 def inside(points: np.ndarray, polygon) -> np.ndarray:
@@ -86,6 +111,10 @@ def build(gmsh, case: Case, path: Path) -> None:
     zlo, zhi = min(zs) - 1.0, max(zs) + 1.0
     tools = []
     length = case.fin.planform.length
+    zc = mirror_line(case)
+    if zc is not None:                      # the half above the mirror line
+        half = occ.addRectangle(-1.0, zc, 0.0, length + 2.0, zhi - zc)
+        (_, blade), = occ.intersect([(2, blade)], [(2, half)])[0]
     for p in case.fin.layers:
         if p.outline is not None:
             tools.append((2, polygon(p.outline)))
@@ -102,6 +131,8 @@ def build(gmsh, case: Case, path: Path) -> None:
         centres.append((c[0], c[1]))
     centres = np.array(centres)
     keep = inside(centres, outline)
+    if zc is not None:
+        keep &= centres[:, 1] > zc
     drop = [(2, t) for t, k in zip(surfs, keep) if not k]
     if drop:
         occ.remove(drop, recursive=True)
@@ -121,19 +152,23 @@ def build(gmsh, case: Case, path: Path) -> None:
                                     + "-".join(str(k) for k in r))
     outer = {abs(t) for _, t in gmsh.model.getBoundary(kept, combined=True, oriented=False)}
     tol = 1e-6 * max(1.0, length)         # OCC pads bounding boxes by ~1e-7 m
-    root, tip = [], []
+    root, tip, mirror = [], [], []
     for c in sorted(outer):
-        xmin, _, _, xmax, _, _ = gmsh.model.getBoundingBox(1, c)
+        xmin, ymin, _, xmax, ymax, _ = gmsh.model.getBoundingBox(1, c)
         if abs(xmin) < tol and abs(xmax) < tol:
             root.append(c)
         if abs(xmin - length) < tol and abs(xmax - length) < tol:
             tip.append(c)
+        if zc is not None and abs(ymin - zc) < tol and abs(ymax - zc) < tol:
+            mirror.append(c)
     if not root:
         raise ValueError("the planform has no root edge on x = 0")
     gmsh.model.addPhysicalGroup(1, root, name="root")
     if tip:
         gmsh.model.addPhysicalGroup(1, tip, name="tip")
-    gmsh.model.addPhysicalGroup(1, sorted(outer), name="boundary")
+    gmsh.model.addPhysicalGroup(1, sorted(outer - set(mirror)), name="boundary")
+    if mirror:
+        gmsh.model.addPhysicalGroup(1, mirror, name="mirror")
     h = case.mesh.fin_size
     gmsh.option.setNumber("Mesh.MeshSizeMin", h)
     gmsh.option.setNumber("Mesh.MeshSizeMax", h)
@@ -167,12 +202,33 @@ def read(gmsh, path) -> PlateMesh:
     # a planform with a pointed tip has no tip edge
     edges = {name: group_cells(gmsh, groups, name, 1, tags, path) if name in groups else np.zeros((0, 2), np.int64)
              for name in ("root", "tip", "boundary")}
+    if "mirror" in groups:
+        points, quads, region, edges = _with_mirror_image(points, quads, region, edges,
+                                                          group_cells(gmsh, groups, "mirror", 1, tags, path))
     points, quads, edges = compact(points, quads, edges)
     p = points[quads]
     area2 = ((p[:, 2, 0] - p[:, 0, 0]) * (p[:, 3, 1] - p[:, 1, 1]) - (p[:, 3, 0] - p[:, 1, 0]) * (p[:, 2, 1] - p[:, 0, 1]))
     flip = area2 < 0
     quads[flip] = quads[flip][:, ::-1]
     return PlateMesh(points, quads, region, regions, edges)
+
+
+def _with_mirror_image(points, quads, region, edges, line):
+    """A half mesh and its mirror image about its `line` edges (on z = const), joined there:
+    the image's points after the half's, those on the line shared."""
+    on = np.unique(line)
+    zc = float(np.mean(points[on, 1]))                          # (gmsh puts them all on it exactly)
+    points = points.copy()
+    points[on, 1] = zc
+    image = np.arange(len(points))
+    off = np.setdiff1d(np.arange(len(points)), on)
+    image[off] = len(points) + np.arange(len(off))
+    mirrored = np.column_stack([points[off, 0], 2 * zc - points[off, 1]])
+    points = np.vstack([points, mirrored])
+    quads = np.vstack([quads, image[quads][:, ::-1]])           # reversed: counter-clockwise again
+    region = np.concatenate([region, region])
+    edges = {k: np.vstack([v, image[v][:, ::-1]]) for k, v in edges.items()}
+    return points, quads, region, edges
 
 
 RECIPE = Recipe("fin", 1, key_data, build, read)
