@@ -425,3 +425,33 @@ def test_the_ankle_given_relative_to_the_fin():
     assert pivot_warning(with_values(base, {"fin.pivot": {"from_root": [1.61, 0.0]}})) is not None
     assert pivot_warning(with_values(base, {"fin.pivot": {"from_root": [1.59, 0.0]}})) is None
     assert pivot_warning(with_values(base, {"fin.pivot": {"from_root": [0.4, -0.81]}})) is not None
+
+
+def test_the_free_wake_converges_in_steps_and_in_its_core(monkeypatch):
+    """A-5L in the seed kick with a free wake that rolls up (two cycles): at one core (Krasny's
+    delta of 128 steps a cycle), the mean thrust's change from 64 to 128 steps is over twice
+    its change from 128 to 256 (measured: 0.224 and 0.063 N/m, order 1.8); at 128 steps, with
+    the core halved and halved again, the changes shrink (0.043, 0.032, 0.0025 N/m from twice
+    the core down) and stay below 0.1 % of the thrust; and the wake's roll-up takes a little
+    thrust, more than 0.2 % and less than 3 % of the prescribed wake's (measured: 1.2 % over two
+    cycles, 1.6 % over four; at a small kick the two are the same, as tested above)."""
+    from fincli.config import load_case
+    from fincli.flow import wake as wk
+    from fincli.runs import prepare
+
+    case = load_case(ROOT / "configs" / "A-5L.yaml", {"swim": {"wake": "free", "cycles": 2}})
+    s = prepare(case, ROOT / "meshes", water=False).system
+
+    def thrust(steps, core):
+        monkeypatch.setattr(wk, "CORE", core)
+        return swim.run(s, case=with_values(case, {"swim.steps_per_cycle": steps}))[1]["mean_thrust"]
+
+    by_steps = [thrust(n, 0.5 * n / 128) for n in (64, 128, 256)]
+    d = np.abs(np.diff(by_steps))
+    assert d[0] > 2 * d[1], by_steps
+    by_core = [thrust(128, c) for c in (1.0, 0.5, 0.25, 0.125)]
+    d = np.abs(np.diff(by_core))
+    assert d[0] > d[1] > d[2] and d.max() < 1e-3 * by_core[1], by_core
+    monkeypatch.setattr(wk, "CORE", 0.5)
+    pre = swim.run(s, case=with_values(case, {"swim.wake": "prescribed", "swim.steps_per_cycle": 128}))[1]
+    assert 0.002 < 1 - by_core[1] / pre["mean_thrust"] < 0.03

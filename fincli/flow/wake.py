@@ -27,6 +27,7 @@ import numpy as np
 from .sheet import induced
 
 NEAR_WAKE = 0.2          # the near wake of panels, in chords of the stream's travel behind the edge
+CORE = 0.5               # the point vortices' smoothing radius (Krasny's delta), in steps of the stream's travel
 
 
 def panel_velocity(points: np.ndarray, z1: np.ndarray, z2: np.ndarray, strengths: np.ndarray) -> np.ndarray:
@@ -58,9 +59,9 @@ class Wake:
     @classmethod
     def behind(cls, edge: np.ndarray, chord: float, U: float, dt: float) -> "Wake":
         """The empty wake of a fin of `chord` [m] whose trailing edge is at `edge` (2,) in a
-        stream U with step dt: smoothing radius half a step's travel (at least 1e-3 chord), the
+        stream U with step dt: smoothing radius CORE steps' travel (at least 1e-3 chord), the
         near wake NEAR_WAKE chords long."""
-        return cls(max(0.5 * U * dt, 1e-3 * chord), trail=complex(edge[0], edge[1]),
+        return cls(max(CORE * U * dt, 1e-3 * chord), trail=complex(edge[0], edge[1]),
                    panels=max(1, int(np.ceil(NEAR_WAKE * chord / (U * dt)))))
 
     def __len__(self) -> int:
