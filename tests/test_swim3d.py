@@ -440,13 +440,16 @@ def test_a_swim_that_diverges_stops(a4, monkeypatch):
 
 
 def test_the_report_swims_2d_and_3d_side_by_side_with_a_map(tmp_path):
-    """fin report of A-4L swum as a strip and as a plate, and of a 2 x 2 sweep of the plate over
-    speed and kick frequency: each model's ranking, the side-by-side row with the files'
-    efficiencies and C_T, the plate's wake from the side and from above, its GIF, and the
-    efficiency map with each design's value."""
-    a2, a3 = tmp_path / "A-4L.h5", tmp_path / "A-4L-3d.h5"
+    """fin report of A-4L swum as a strip (with each wake) and as a plate, and of a 2 x 2 sweep of
+    the plate over speed and kick frequency: each model's ranking, the side-by-side row with the
+    files' efficiencies and C_T, the plate's wake from the side and from above, its GIF, the
+    efficiency map with each design's value; and the strip's free wake beside its prescribed
+    one (each file's efficiency, how far it moved, the two wakes' picture and the free one's
+    GIF), kept out of the ranking."""
+    a2, a3, free = tmp_path / "A-4L.h5", tmp_path / "A-4L-3d.h5", tmp_path / "A-4L-free.h5"
     short = ["--cycles", 1, "--steps-per-cycle", 32, "--mesh-dir", tmp_path / "m"]
     assert fin("swim", ROOT / "configs" / "A-4L.yaml", "-o", a2, *short).returncode == 0
+    assert fin("swim", ROOT / "configs" / "A-4L.yaml", "-o", free, "--wake", "free", *short).returncode == 0
     assert fin("swim", A4, "-o", a3, "--fin-size", 0.05, *short).returncode == 0
     (tmp_path / "base.yaml").write_text(yaml.safe_dump({"extends": str(A4), "name": "A-4L-3d", "mesh": {"fin_size": 0.05},
                                                         "swim": {"cycles": 1, "steps_per_cycle": 32, "panels": 4}}))
@@ -454,7 +457,7 @@ def test_the_report_swims_2d_and_3d_side_by_side_with_a_map(tmp_path):
                                        "  swim.kinematics.frequency: [0.25, 0.35]\nanalyses: [swim]\n")
     r = fin("sweep", tmp_path / "map.yaml", "-o", tmp_path / "map", "--workers", 1)
     assert r.returncode == 0, r.stderr
-    r = fin("report", a2, a3, tmp_path / "map", "-o", tmp_path / "rep")
+    r = fin("report", a2, a3, free, tmp_path / "map", "-o", tmp_path / "rep")
     assert r.returncode == 0, r.stderr
     text = (tmp_path / "rep" / "README.md").read_text()
     assert "### The 2D strip" in text and "### The 3D plate" in text and "### 2D and 3D" in text
@@ -468,6 +471,16 @@ def test_the_report_swims_2d_and_3d_side_by_side_with_a_map(tmp_path):
     for name in ("wake_A-4L-3d.png", "swim_A-4L-3d.gif", "swim_map_map.png"):
         assert (tmp_path / "rep" / name).stat().st_size > 20_000, name
     assert "efficiency map of `A-4L-3d`" in text
+    assert text.split("### The 2D strip")[1].split("###")[0].count("| A-4L |") == 1    # the free swim not ranked
+    row = next(line for line in text.split("### The free wake")[1].splitlines() if line.startswith("| A-4L |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    with h5py.File(a2) as f, h5py.File(free) as g:
+        ea, eb = f["swim"].attrs["efficiency"], g["swim"].attrs["efficiency"]
+        assert g["swim"].attrs["wake"] == "free" and eb != ea
+        assert float(cells[1]) == pytest.approx(ea, abs=5e-4) and float(cells[2]) == pytest.approx(eb, abs=5e-4)
+        assert cells[3] == f"{100 * (eb / ea - 1):+.1f} %"
+    for name in ("wakes_A-4L.png", "swim_A-4L-free.gif"):
+        assert (tmp_path / "rep" / name).stat().st_size > 20_000, name
 
 
 def test_the_free_wake_settles_in_steps_and_in_its_core(monkeypatch):

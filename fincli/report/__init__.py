@@ -23,6 +23,7 @@ from .dynamics import figure_histories, figure_pressure_snapshots, summary_table
 from .frequencies import figure_mode_shapes, figure_plate_modes, frequency_tables, mesh_check_notes, two_d_and_three_d
 from .study import write_study_report
 from .swimming import swimming_section
+from .wakes import is_free
 
 __all__ = ["is_study", "write_report", "write_study_report"]
 
@@ -35,8 +36,9 @@ def write_report(paths: list[str | Path], out_dir: str | Path) -> Path:
     every = [ResultCase(p) for p in paths if not is_study(Path(p))]
     if not every and not studies:
         raise ResultError("no result files given")
-    cases = [c for c in every if c.modal or c.dynamic or (swim_deflection(c) == "small" and not is_self_propelled(c))] or every
-    # (the large swims and the self-propelled ones aside: the Swimming section takes them)
+    cases = [c for c in every if c.modal or c.dynamic
+             or (swim_deflection(c) == "small" and not is_self_propelled(c) and not is_free(c))] or every
+    # (the large swims, the self-propelled ones and the free wakes aside: the Swimming section takes them)
     files.check_writable(out, directory=True)
     paper = paper_tables()
     lines = ["# fincli seed study: our numbers beside the paper's", "",

@@ -12,6 +12,7 @@ from ..dynamic import LARGE_DEFLECTION
 from .cases import ResultCase, is_self_propelled, rank_key, swim_deflection
 from .cruise import cruise_curves_part, cruise_table, study_cruise_curve
 from .large import small_and_large
+from .wakes import free_and_prescribed, is_free
 from .swim import animation_swim, figure_swim_curves, figure_swim_map, figure_wake, study_swim_curves, study_swim_map
 
 
@@ -67,12 +68,13 @@ def swimming_section(cases: list[ResultCase], studies: list[Path], out: Path) ->
     studies of one key and the efficiency maps of those over speed and kick frequency; with
     large-deflection swims beside the linear ones, the two side by side."""
     cruise = [c for c in cases if is_self_propelled(c)]
-    large = [c for c in cases if c.swim is not None and swim_deflection(c) == "large" and c not in cruise]
-    sw = [c for c in cases if c.swim is not None and swim_deflection(c) == "small" and c not in cruise] or large
+    free = [c for c in cases if is_free(c) and c not in cruise]
+    large = [c for c in cases if c.swim is not None and swim_deflection(c) == "large" and c not in cruise + free]
+    sw = [c for c in cases if c.swim is not None and swim_deflection(c) == "small" and c not in cruise + free] or large
     curves = [cv for cv in (study_swim_curves(p) for p in studies) if cv]
     maps = [mp for mp in (study_swim_map(p) for p in studies) if mp]
     cruising = [cv for cv in (study_cruise_curve(p) for p in studies) if cv]
-    if not sw and not curves and not maps and not cruise and not cruising:
+    if not sw and not curves and not maps and not cruise and not cruising and not free:
         return []
     lines = ["## Swimming", ""]
     if sw:
@@ -96,6 +98,9 @@ def swimming_section(cases: list[ResultCase], studies: list[Path], out: Path) ->
                                    [c for c in large if c.model == model], out)
             if part:
                 lines += [f"### {title}", ""] + part
+    part = free_and_prescribed([c for c in sw if c not in large], free, out)
+    if part:
+        lines += ["### The free wake", ""] + part
     for title, model in (("The swimmer: how fast each fin swims (2D)", "2d"), ("The swimmer: how fast each fin swims (3D)", "3d")):
         group = [c for c in cruise if c.model == model]
         if group:
