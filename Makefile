@@ -5,6 +5,7 @@ BIN    := $(VENV)/bin
 CASES  := A-2L A-3L A-4L A-5L B-2L B-3L B-4L B-5L
 SRC    := $(wildcard fincli/*.py fincli/fem/*.py fincli/flow/*.py fincli/meshing/*.py fincli/strip/*.py)
 STAMP  := $(VENV)/.installed
+REPORT := $(wildcard fincli/report/*.py)
 
 .PHONY: setup test study study-3d results bench clean
 .DELETE_ON_ERROR:
@@ -27,11 +28,11 @@ test: $(STAMP)
 
 ## The seed study: every case's modal and dynamic analysis in the pool and its swim in a
 ## stream (with the linear structure and with large deflection), each fin's cruising speed with the
-## shipped swimmer at the seed kick and over the kick frequency, the swim studies of one layup of each family
-## over the kick frequency, then the report.
+## shipped swimmer at the seed kick and over the kick frequency, A-5L's swim with a free wake, the swim
+## studies of one layup of each family over the kick frequency, then the report.
 study: report/README.md
 
-results: $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(CASES:%=results/cruise/%.h5)
+results: $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(CASES:%=results/cruise/%.h5) results/free/A-5L.h5
 
 SWIM_STUDIES := studies/A-5L-swim studies/B-5L-swim
 CRUISE_STUDIES := $(CASES:%=studies/%-cruise)
@@ -45,6 +46,10 @@ results/%.h5: configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
 # The swim with large displacements and rotations (fin.deflection: large), beside the linear one.
 results/large/%.h5: configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
 	$(BIN)/fin swim $< --deflection large -o $@
+
+# One layup's swim with a free wake (swim.wake: free), beside the prescribed one: the roll-up.
+results/free/%.h5: configs/%.yaml configs/base.yaml $(SRC) | $(STAMP)
+	$(BIN)/fin swim $< --wake free -o $@
 
 # The swimmer of configs/swimmer.yaml propelled by each fin: its cruising speed (fin swim --self-propelled).
 results/cruise/%.h5: configs/%.yaml configs/base.yaml configs/swimmer.yaml $(SRC) | $(STAMP)
@@ -60,11 +65,11 @@ studies/%-cruise/designs.csv: configs/studies/%-cruise.yaml configs/%.yaml confi
 	rm -rf studies/$*-cruise
 	$(BIN)/fin sweep $< -o studies/$*-cruise
 
-report/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(CASES:%=results/cruise/%.h5) $(SWIM_STUDIES:%=%/designs.csv) $(CRUISE_STUDIES:%=%/designs.csv) | $(STAMP)
-	$(BIN)/fin report $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(CASES:%=results/cruise/%.h5) $(SWIM_STUDIES) $(CRUISE_STUDIES) -o report
+report/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(CASES:%=results/cruise/%.h5) results/free/A-5L.h5 $(SWIM_STUDIES:%=%/designs.csv) $(CRUISE_STUDIES:%=%/designs.csv) $(REPORT) | $(STAMP)
+	$(BIN)/fin report $(CASES:%=results/%.h5) $(CASES:%=results/large/%.h5) $(CASES:%=results/cruise/%.h5) results/free/A-5L.h5 $(SWIM_STUDIES) $(CRUISE_STUDIES) -o report
 
 ## The seed layups in 3D (configs/3d): wet modes, 10 s dynamics, the swim (small and large deflection)
-## and the cruise with the shipped swimmer, the efficiency map of A-4L over speed and kick frequency,
+## and the cruise with the shipped swimmer, A-4L's swim with a free wake, the efficiency map of A-4L over speed and kick frequency,
 ## then a report beside the 2D ones.
 study-3d: report-3d/README.md
 
@@ -79,6 +84,9 @@ results/3d/%-3d.h5: configs/3d/%.yaml configs/3d/base.yaml $(SRC3D) | $(STAMP)
 results/3d/large/%-3d.h5: configs/3d/%.yaml configs/3d/base.yaml $(SRC3D) | $(STAMP)
 	$(BIN)/fin swim $< --deflection large -o $@
 
+results/3d/free/%-3d.h5: configs/3d/%.yaml configs/3d/base.yaml $(SRC3D) | $(STAMP)
+	$(BIN)/fin swim $< --wake free -o $@
+
 results/3d/cruise/%-3d.h5: configs/3d/%.yaml configs/3d/base.yaml configs/swimmer.yaml $(SRC3D) | $(STAMP)
 	$(BIN)/fin swim $< --self-propelled -o $@
 
@@ -86,8 +94,8 @@ $(MAP3D)/designs.csv: configs/studies/A-4L-3d-swim-map.yaml configs/3d/A-4L.yaml
 	rm -rf $(MAP3D)
 	$(BIN)/fin sweep $< -o $(MAP3D)
 
-report-3d/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) $(CASES:%=results/3d/large/%-3d.h5) $(CASES:%=results/3d/cruise/%-3d.h5) $(SWIM_STUDIES:%=%/designs.csv) $(MAP3D)/designs.csv | $(STAMP)
-	$(BIN)/fin report $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) $(CASES:%=results/3d/large/%-3d.h5) $(CASES:%=results/3d/cruise/%-3d.h5) $(SWIM_STUDIES) $(MAP3D) -o report-3d
+report-3d/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) $(CASES:%=results/3d/large/%-3d.h5) $(CASES:%=results/3d/cruise/%-3d.h5) results/3d/free/A-4L-3d.h5 $(SWIM_STUDIES:%=%/designs.csv) $(MAP3D)/designs.csv $(REPORT) | $(STAMP)
+	$(BIN)/fin report $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) $(CASES:%=results/3d/large/%-3d.h5) $(CASES:%=results/3d/cruise/%-3d.h5) results/3d/free/A-4L-3d.h5 $(SWIM_STUDIES) $(MAP3D) -o report-3d
 
 ## Phase timings of the solvers, the reduced dynamic solver against the full one, a fit, a sweep, the 3D plate and pool, the swim.
 bench: $(STAMP)

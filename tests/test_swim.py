@@ -455,3 +455,4 @@ def test_the_free_wake_converges_in_steps_and_in_its_core(monkeypatch):
     monkeypatch.setattr(wk, "CORE", 0.5)
     pre = swim.run(s, case=with_values(case, {"swim.wake": "prescribed", "swim.steps_per_cycle": 128}))[1]
     assert 0.002 < 1 - by_core[1] / pre["mean_thrust"] < 0.03
+
