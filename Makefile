@@ -108,6 +108,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/swim.py
 	$(BIN)/python bench/swim3d.py
 	$(BIN)/python bench/wake.py
+	$(BIN)/python bench/convergence.py
 	$(BIN)/python bench/large.py
 
 clean:
