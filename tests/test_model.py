@@ -69,6 +69,29 @@ def test_no_module_imports_one_that_imports_it_back():
     assert not cycles, cycles
 
 
+def test_no_module_uses_another_modules_private_names():
+    """What one module takes from another is public (no leading underscore): imported by name,
+    or reached through an imported module."""
+    mods = _modules()
+    bad = []
+    for m, p in mods.items():
+        tree = ast.parse(p.read_text())
+        modules = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").startswith("fincli")):
+                for a in node.names:
+                    if a.name.startswith("_") and not a.name.startswith("__"):
+                        bad.append(f"{m}: line {node.lineno} imports {a.name}")
+                    modules.add(a.asname or a.name)
+            elif isinstance(node, ast.Import):
+                modules |= {(a.asname or a.name).split(".")[0] for a in node.names if a.name.startswith("fincli")}
+        for node in ast.walk(tree):
+            if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in modules
+                    and node.attr.startswith("_") and not node.attr.startswith("__")):
+                bad.append(f"{m}: line {node.lineno} uses {node.value.id}.{node.attr}")
+    assert not bad, bad
+
+
 def test_the_solvers_import_no_concrete_model():
     graph = _imports(_modules())
     for s in SOLVERS:

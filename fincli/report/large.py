@@ -21,7 +21,8 @@ def _ranks(group: list[ResultCase]) -> dict:
 
 
 
-def _moved(a: float, b: float) -> str:
+def moved(a: float, b: float) -> str:
+    """How far b moved from a, in per cent ("-" where either is not a number or a is 0)."""
     return f"{100 * (b / a - 1):+.1f} %" if np.isfinite(a) and np.isfinite(b) and a else "-"
 
 
@@ -43,9 +44,9 @@ def small_and_large(small: list[ResultCase], large: list[ResultCase], out: Path)
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for c, d in sorted(pairs, key=lambda p: rl[p[1].name]):
         a, b = c.swim["attrs"], d.swim["attrs"]
-        lines.append(f"| {c.name} | {a['efficiency']:.3f} | {b['efficiency']:.3f} | {_moved(a['efficiency'], b['efficiency'])} "
-                     f"| {a['net_thrust']:.3g} | {b['net_thrust']:.3g} | {_moved(a['net_thrust'], b['net_thrust'])} | "
-                     f"{a['mean_power']:.3g} | {b['mean_power']:.3g} | {_moved(a['mean_power'], b['mean_power'])} | "
+        lines.append(f"| {c.name} | {a['efficiency']:.3f} | {b['efficiency']:.3f} | {moved(a['efficiency'], b['efficiency'])} "
+                     f"| {a['net_thrust']:.3g} | {b['net_thrust']:.3g} | {moved(a['net_thrust'], b['net_thrust'])} | "
+                     f"{a['mean_power']:.3g} | {b['mean_power']:.3g} | {moved(a['mean_power'], b['mean_power'])} | "
                      f"{1e3 * a['tip_peak']:.0f} | {1e3 * b['tip_peak']:.0f} | {rs[c.name]} | {rl[d.name]} | "
                      f"{100 * b.get('structure_error_estimate', np.nan):.2g} % |")
     lines += ["", "large's check: the reduced fin's tip against the full model's under the same loads at the last "

@@ -50,7 +50,9 @@ def _swim_line(fr: dict, i: int, top: bool) -> tuple:
 
 
 
-def _swim_box(fr: dict) -> tuple:
+def swim_box(fr: dict) -> tuple:
+    """The axes' limits that hold the fin over the cycle and four metres of its wake: (x0, x1,
+    y0, y1) and, for a plate, (z0, z1)."""
     fin = fr["fin"]
     x0, x1 = fin[..., 0].min() - 0.3, fin[..., 0].max() + 4.0
     y0, y1 = fin[..., 1].min() - 0.4, fin[..., 1].max() + 0.4
@@ -71,7 +73,8 @@ def _swim_axes(plt, fr: dict, width: float, height: float):
 
 
 
-def _draw_views(axes, fr, i, scale, box) -> list:
+def draw_views(axes, fr, i, scale, box) -> list:
+    """Frame i into the axes of `_swim_axes` (the side, and a plate from above too)."""
     return [_draw_swim(ax, fr, i, scale, box, top=j == 1) for j, ax in enumerate(axes)]
 
 
@@ -83,7 +86,7 @@ def figure_wake(c: ResultCase, out: Path) -> str:
     plt = pyplot()
     fig, axes = _swim_axes(plt, fr, 11, 4.2)
     scale = float(np.abs(fr["strengths"]).max()) or 1.0
-    _draw_views(axes, fr, len(fr["time"]) - 1, scale, _swim_box(fr))
+    draw_views(axes, fr, len(fr["time"]) - 1, scale, swim_box(fr))
     a = c.swim["attrs"]
     axes[0].set_title(f"{c.name} at {a['speed']:g} m/s: the wake at t = {fr['time'][-1]:.2f} s (red: clockwise)",
                       fontsize=9)
@@ -101,9 +104,9 @@ def animation_swim(c: ResultCase, out: Path) -> str:
     plt = pyplot()
     fig, axes = _swim_axes(plt, fr, 9, 3.6)
     scale = float(np.abs(fr["strengths"]).max()) or 1.0
-    box = _swim_box(fr)
+    box = swim_box(fr)
 
-    views = _draw_views(axes, fr, 0, scale, box)
+    views = draw_views(axes, fr, 0, scale, box)
     title = axes[0].set_title(f"{c.name}: t = {fr['time'][0]:.2f} s", fontsize=9)
     fig.canvas.draw()
     fig.set_layout_engine("none")            # the layout of the first frame serves every frame

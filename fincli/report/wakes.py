@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from .cases import ResultCase
-from .large import _moved
+from .large import moved
 from .plots import pyplot, save
-from .swim import _draw_views, _swim_box, animation_swim, swim_frames
+from .swim import draw_views, swim_box, animation_swim, swim_frames
 
 
 def is_free(c: ResultCase) -> bool:
@@ -35,7 +35,7 @@ def free_and_prescribed(prescribed: list[ResultCase], free: list[ResultCase], ou
         a, b = c.swim["attrs"], d.swim["attrs"]
         row = [f"{c.name}" + (" (3D)" if c.model == "3d" else "")]
         for k, fmt in (("efficiency", ".3f"), ("mean_thrust", ".4g"), ("mean_power", ".4g"), ("lift_rms", ".4g")):
-            row += [format(a[k], fmt), format(b[k], fmt), _moved(a[k], b[k])]
+            row += [format(a[k], fmt), format(b[k], fmt), moved(a[k], b[k])]
         lines.append("| " + " | ".join(row) + " |")
     lines.append("")
     for c, d in pairs:
@@ -58,14 +58,14 @@ def figure_two_wakes(prescribed: ResultCase, free: ResultCase, out: Path) -> str
     plate also from above)."""
     frames = [swim_frames(c.path) for c in (prescribed, free)]
     scale = max(float(np.abs(fr["strengths"]).max()) for fr in frames) or 1.0
-    box = np.max([_swim_box(fr) for fr in frames], axis=0)
-    box[0::2] = np.min([_swim_box(fr) for fr in frames], axis=0)[0::2]
+    box = np.max([swim_box(fr) for fr in frames], axis=0)
+    box[0::2] = np.min([swim_box(fr) for fr in frames], axis=0)[0::2]
     plt = pyplot()
     rows = 2 if "outline" in frames[0] else 1                   # a plate: from the side and from above
     fig, axes = plt.subplots(2 * rows, 1, figsize=(11, 3.4 * 2 * rows), constrained_layout=True, squeeze=False)
     for k, (c, fr) in enumerate(zip((prescribed, free), frames)):
         views = list(axes[k * rows:(k + 1) * rows, 0])
-        _draw_views(views, fr, len(fr["time"]) - 1, scale, tuple(box))
+        draw_views(views, fr, len(fr["time"]) - 1, scale, tuple(box))
         views[0].set_title(f"{c.name}, {('prescribed', 'free')[k]} wake, t = {fr['time'][-1]:.2f} s", fontsize=9)
     name = f"wakes_{prescribed.name}.png"
     save(fig, out / name)
