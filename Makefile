@@ -10,6 +10,11 @@ REPORT := $(wildcard fincli/report/*.py)
 .PHONY: setup test study study-3d results bench clean
 .DELETE_ON_ERROR:
 
+# Two jobs at a time, one a core, unless the command line sets the jobs (make -j1: one at a time).
+ifeq ($(filter -j%,$(MAKEFLAGS)),)
+MAKEFLAGS += -j2
+endif
+
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
