@@ -500,6 +500,15 @@ def format_swim_summary(name: str, a: dict, units: dict) -> str:
              f"{units['moment']}",
              f"  the last two cycles' mean thrust and power differ by {a.get('cycle_change', math.nan):.1e}; the "
              f"last cycle's error from the periodic state, from the start-up's decay: {a['error_estimate']:.1e}"]
+    if a.get("glide"):
+        e = a["span_efficiency"]
+        lines[1:9] = [f"  glide           held at {a['glide_pitch']:g} deg, no kick",
+                      f"  lift            {a['mean_lift']:>11.4g} {F}   (C_L {a['lift_coefficient']:.4g})",
+                      (f"  induced drag    {a['induced_drag_coefficient'] * a['mean_lift'] / a['lift_coefficient']:>11.4g} {F}"
+                       f"   (C_Di {a['induced_drag_coefficient']:.4g}"
+                       + (f"; span efficiency {e:.4f} at AR {a['aspect_ratio']:.3g}, the Trefftz plane's)" if math.isfinite(e)
+                          else "; a strip of infinite span has none: the sheet's round-off)")),
+                      f"  friction        {a['friction']:>11.4g} {F}   (C_f {a['friction_coefficient']:.4g}, {a['friction_model']})"]
     if "side_force_peak" in a:
         lines.insert(-1, f"  side force      {a['side_force_peak']:>11.4g} {F} peak; roll {a['roll_moment_peak']:.4g}, "
                          f"yaw {a['yaw_moment_peak']:.4g} {units['moment']} peak")

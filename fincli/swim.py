@@ -46,6 +46,8 @@ MAX_CYCLES = 40
 MIN_STEPS = 128            # steps per cycle at the least ...
 STEPS_PER_CHORD = 16       # ... and per chord length the stream travels
 FRAMES = 24                # wake snapshots over the last cycle
+GLIDE_CHORDS = 10          # a glide (kick frequency 0) runs in spells of this many chords of travel ...
+GLIDE_STEPS = 160          # ... of this many steps each (STEPS_PER_CHORD), until two agree
 LOAD_SHAPES = 8            # Legendre polynomials of the chord's pressure in the first block
 
 
@@ -59,11 +61,14 @@ def kick(case):
 
 
 def steps_per_cycle(case, speed: float) -> int:
-    """`auto`: MIN_STEPS a cycle, and STEPS_PER_CHORD for each chord the stream travels in one."""
+    """`auto`: MIN_STEPS a cycle, and STEPS_PER_CHORD for each chord the stream travels in one (a
+    glide's spell of GLIDE_CHORDS chords: GLIDE_STEPS)."""
     sw = case.swim
     if sw.steps_per_cycle is not None:
         return sw.steps_per_cycle
     f = kick(case).frequency
+    if f == 0:
+        return GLIDE_STEPS
     c = case.fin.length
     return max(MIN_STEPS, int(math.ceil(STEPS_PER_CHORD * speed / (f * c))))
 
@@ -146,6 +151,9 @@ class SheetFlow:
         self.describe = f"sheet of {self.sheet.n_terms} terms"
         self.panels = self.sheet.n_terms
         self.resolution = {"panels": self.panels}
+        self.aspect_ratio = math.inf                                   # a strip of infinite span
+        # a strip's far field: its lift, and no induced drag but the sheet's near-field round-off
+        self.trefftz = lambda o: (float(o["lift"]), -float(o["thrust"]))
 
     def frame(self) -> dict:
         return _frame(self.stream, self.sheet, self.structure)
@@ -189,6 +197,8 @@ class LatticeFlow:
         self.describe = f"lattice of {nc} x {ns} rings, the wake kept for {sw.wake_length:g} chords"
         self.panels = nc                   # swim.panels' meaning: the rings along the chord
         self.resolution = {"panels": nc, "spanwise_rings": ns, "rings": nc * ns}
+        self.aspect_ratio = span ** 2 / case.fin.planform.area
+        self.trefftz = lambda o: self.stream.trefftz()
         mid = 0.5 * (root.min() + root.max())
         self.line = np.column_stack([np.linspace(0.0, self.c, 33), np.full(33, mid)])
         self.outline = np.vstack([outline, outline[:1]])
@@ -258,6 +268,9 @@ class CurvedSheetFlow:
                          f"{self.rom_info['sample']} elements)")
         self.panels = self.sheet.n_terms
         self.resolution = {"panels": self.panels}
+        self.aspect_ratio = math.inf                                   # a strip of infinite span
+        # a strip's far field: its lift, and no induced drag but the sheet's near-field round-off
+        self.trefftz = lambda o: (float(o["lift"]), -float(o["thrust"]))
         self.states = []
 
     def frame(self) -> dict:
@@ -321,6 +334,8 @@ class DeformedLatticeFlow(LatticeFlow):
                          f"vectors, the force on {self.rom_info['sample']} elements)")
         self.panels = nc                   # swim.panels' meaning: the rings along the chord
         self.resolution = {"panels": nc, "spanwise_rings": ns, "rings": nc * ns}
+        self.aspect_ratio = span ** 2 / case.fin.planform.area
+        self.trefftz = lambda o: self.stream.trefftz()
         mid = 0.5 * (root.min() + root.max())
         self.line = np.column_stack([np.linspace(0.0, self.c, 33), np.full(33, mid)])
         self.outline = np.vstack([outline, outline[:1]])
@@ -435,23 +450,33 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
     kin = kick(case)
     U = sw.speed if speed is None else speed
     f = kin.frequency
-    if f <= 0:
-        raise SwimError("fin swim needs a kick: dynamic.kinematics.frequency must be above 0")
+    glide = f == 0
+    # a glide: the fin held at the kick's pitch amplitude in the stream, from rest, in spells of
+    # GLIDE_CHORDS chords of travel (a spell is the cycle of a kick) until two spells agree
+    if glide and kin.heave_amplitude != 0:
+        raise SwimError("a glide (swim.kinematics.frequency: 0) holds the fin at the pitch amplitude: "
+                        "swim.kinematics.heave_amplitude must be 0")
     spc = steps or steps_per_cycle(case, U)
     fixed_cycles = cycles or sw.cycles
     rho = case.water_density
     tm = {}
     t0 = time.perf_counter()
-    dt = 1.0 / (f * spc)
-    motion = Motion.of(kin)
+    dt = GLIDE_CHORDS * case.fin.length / (U * spc) if glide else 1.0 / (f * spc)
+    if glide:
+        from .flow.stream3d import Held                   # (the lattice's module: numba, only when used)
+
+        motion = Held(math.radians(kin.pitch_amplitude))
+    else:
+        motion = Motion.of(kin)
     fl = flow_of(case)(sys_, case, U, dt, motion, sw.basis, status=say)
     c, stream, st = fl.c, fl.stream, fl.structure
     tm["basis"] = time.perf_counter() - t0
     say(f"reduced fin: {st.size} vectors; {fl.describe}; {spc} steps a cycle")
     keys = ("time",) + fl.series + ("frame_on_elastic", "water_on_elastic")
-    rows, tips, means, through = [], [], [], False
+    rows, tips, means, through, spells = [], [], [], False, []
     shots = set(np.linspace(0, spc, FRAMES, endpoint=False).round().astype(int))
-    i_thrust, i_power = keys.index("thrust"), keys.index("power")
+    # a glide's spells agree in lift and drag; a kick's cycles in thrust and power
+    i_thrust, i_power = keys.index("thrust"), keys.index("lift" if glide else "power")
     t1 = time.perf_counter()
     cycle = 0
     # one BLAS thread: the lattice's compiled sums take both cores, and a BLAS thread left
@@ -477,7 +502,11 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
             if not np.all(np.isfinite(arr)):
                 raise SwimError(f"the swim blew up in cycle {cycle} (non-finite forces); try more swim.steps_per_cycle")
             rows += cyc
-            means.append((arr[:, i_thrust].mean(), arr[:, i_power].mean()))
+            if glide:
+                spells.append((o["time"], float(o["lift"]), *fl.trefftz(o)))
+            T_, P_ = arr[:, i_thrust].mean(), arr[:, i_power].mean()
+            # a glide's (thrust + lift, lift): its drag, a small fraction of the lift, on the lift's scale
+            means.append((T_ + P_, P_) if glide else (T_, P_))
             change = _change(means[-2], means[-1]) if cycle > 1 else math.inf
             if progress is not None:
                 progress(cycle, fixed_cycles, change)
@@ -529,6 +558,9 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
         if extra in hist:
             attrs[f"{extra}_peak"] = float(np.abs(hist[extra][sel]).max())
     attrs["deflection"] = case.fin.deflection
+    if glide:
+        attrs.update(glide_attributes(spells, q, fl.aspect_ratio, kin.pitch_amplitude))
+        attrs["regime"] = "glide"
     t2 = time.perf_counter()
     attrs.update(fl.check(len(frames)))
     if case.fin.deflection == "large":
@@ -537,6 +569,28 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
         tm["check"] = time.perf_counter() - t2
     out = {"histories": hist, "last_cycle": sel, "frames": frames, "trailing_edge_y": te, "series": fl.series}
     return out, attrs, tm
+
+
+def glide_attributes(spells: list, q_area: float, aspect: float, pitch: float) -> dict:
+    """A glide's /swim attributes from the ends of its spells (time, lift, the Trefftz plane's lift
+    and drag): the lift (the forces on the fin) and the induced drag (a plate's in the Trefftz
+    plane, `Stream3D.trefftz`; a strip has none, and its near-field drag is the sheet's
+    round-off) on the dynamic pressure times the reference area, and the span efficiency
+    C_L^2 / (pi AR C_Di) of a plate with the Trefftz plane's lift, at most 1 (NaN for a strip, of
+    infinite span). The starting vortex, left a distance d = U t behind, takes c / (2 d) of the
+    lift (Wagner's tail, 1.3 % after 40 chords): each value is the last two spells' ends
+    extrapolated as v(t) = v_inf + a / t, and `glide_extrapolation` says by how much that moved
+    the lift."""
+    if len(spells) > 1:
+        (t1, *v1), (t2, *v2) = spells[-2], spells[-1]
+        lift, far_lift, drag = ((t2 * b - t1 * a) / (t2 - t1) for a, b in zip(v1, v2))
+        moved = abs(lift / v2[0] - 1)
+    else:
+        (_, lift, far_lift, drag), moved = spells[-1], math.nan
+    CL, CD = lift / q_area, drag / q_area
+    e = (far_lift / q_area) ** 2 / (math.pi * aspect * CD) if math.isfinite(aspect) and CD > 0 else math.nan
+    return {"glide": True, "glide_pitch": pitch, "lift_coefficient": CL, "induced_drag_coefficient": CD,
+            "span_efficiency": e, "aspect_ratio": aspect, "glide_extrapolation": moved}
 
 
 def propulsive_efficiency(thrust: float, power: float, speed: float) -> float:
@@ -560,6 +614,8 @@ def regime_line(attrs: dict, units: dict) -> str | None:
     if attrs["regime"] == "drag":
         return (f"the fin makes drag: mean thrust {T:.4g} {F} for a mean power of {P:.4g} {W}; it has no "
                 "propulsive efficiency (NaN)")
+    if attrs["regime"] == "glide":
+        return None
     if attrs["regime"] == "harvesting":
         return (f"the water drives the ankle: mean power {P:.4g} {W} (the fin takes energy from the stream), mean "
                 f"thrust {T:.4g} {F}; it has no propulsive efficiency (NaN)")

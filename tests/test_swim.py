@@ -456,3 +456,19 @@ def test_the_free_wake_converges_in_steps_and_in_its_core(monkeypatch):
     pre = swim.run(s, case=with_values(case, {"swim.wake": "prescribed", "swim.steps_per_cycle": 128}))[1]
     assert 0.002 < 1 - by_core[1] / pre["mean_thrust"] < 0.03
 
+
+
+def test_a_glide_holds_the_fin_and_gives_the_thin_aerofoils_lift(stiff):
+    """swim.kinematics.frequency 0: the fin held at the pitch amplitude in the stream, from rest
+    until two spells of 10 chords agree. The rigid strip at 2 deg after 40 chords: C_L = 2 pi
+    alpha within 0.5 % (measured: 0.12 %; the last two spells extrapolated over Wagner's 1 / t tail,
+    without which it is 1.4 % low), opposite in sign to
+    the pitch (as the kick's pitch and lift are signed), no drag but round-off, no span efficiency (a strip
+    of infinite span), no efficiency and no warning; with a heave it is refused in one line."""
+    out, a, case = kick(stiff, 0.0, pitch=2.0)
+    assert a["glide"] and a["regime"] == "glide" and swim.regime_line(a, {"force": "N", "power": "W"}) is None
+    assert -a["lift_coefficient"] == pytest.approx(2 * np.pi * np.radians(2.0), rel=5e-3)
+    assert abs(a["induced_drag_coefficient"]) < 1e-3 * abs(a["lift_coefficient"])
+    assert np.isnan(a["span_efficiency"]) and np.isnan(a["efficiency"])
+    with pytest.raises(swim.SwimError, match="heave_amplitude must be 0"):
+        kick(stiff, 0.0, heave=0.01, pitch=2.0)

@@ -502,3 +502,33 @@ def test_the_free_wake_settles_in_steps_and_in_its_core(monkeypatch):
         assert thrust(steps, 1e-2) == pytest.approx(base, rel=3e-3), steps
     for core in (2e-2, 5e-3, 2.5e-3):
         assert thrust(128, core) == pytest.approx(base, rel=1e-3), core
+
+
+def test_a_glide_settles_on_the_steady_lattice_with_a_span_efficiency_below_one(tmp_path):
+    """The shipped planform made a million times stiffer, held at 2 deg in the stream (kick
+    frequency 0): its lift coefficient within 0.5 % of the steady lattice's (one solve, a wake of
+    1e4 chords; measured: 3e-5); its induced drag in the Trefftz plane within 1 % of the test's
+    own Glauert series of the steady lattice's trailing-edge circulation; the span efficiency at
+    most 1 (Munk) and above 0.98 (the lattice's near-field sum of forces gives 1.056 here)."""
+    stiff = {"orthotropic": {"E1": 2.4e16, "E2": 7.6e15, "E3": 7.6e15, "G12": 2.9e15, "G13": 2.9e15, "G23": 3.0e15,
+                             "nu12": 0.25, "nu13": 0.25, "nu23": 0.25, "density": 1650}}
+    path = tmp_path / "glide.yaml"
+    path.write_text(yaml.safe_dump({"extends": str(A4), "name": "glide", "materials": {"stiff": stiff},
+                                    "fin": {"material": "stiff"},
+                                    "mesh": {"fin_size": 0.05},
+                                    "swim": {"kinematics": {"frequency": 0.0, "pitch_amplitude": 2.0, "heave_amplitude": 0.0}}}))
+    case = load_case(path)
+    a = swim.run(prepare(case, tmp_path / "m", water=False).system)[1]
+    outline = np.asarray(case.fin.planform.outline, float)
+    L = Lattice.of(outline, a["panels"], a["spanwise_rings"])
+    r = s3.steady(L, np.radians(2.0))
+    S = case.fin.planform.area                                  # the swim's coefficients' area
+    assert -a["lift_coefficient"] == pytest.approx(r["lift"] / (0.5 * S), rel=5e-3)
+    b = float(np.ptp(outline[:, 1]))
+    z, G = L.rings[-1, :, 1], r["G"][-1]
+    theta = np.arccos(-2 * 0.5 * (z[1:] + z[:-1]) / b)
+    n = np.arange(1, 9)
+    A = np.linalg.lstsq(np.sin(np.outer(theta, n)), G / (2 * b), rcond=None)[0]
+    aspect = b ** 2 / S
+    assert a["induced_drag_coefficient"] == pytest.approx(np.pi * aspect * np.sum(n * A ** 2), rel=1e-2)
+    assert 0.98 < a["span_efficiency"] <= 1.0

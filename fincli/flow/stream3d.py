@@ -256,6 +256,25 @@ class Stream3D:
         G_last = self.wake_G[0] if len(self.wake_G) else np.zeros(self.ns)
         return u_new, np.einsum("pjk,j->pk", u_last, G_last)
 
+    def trefftz(self) -> tuple[float, float]:
+        """The lift and the induced drag [N] of the last step's trailing-edge circulations, in the
+        Trefftz plane far behind a steady plate, from their sine series across the span b:
+        G(theta) = 2 b U sum_n A_n sin(n theta), z = z_c - (b / 2) cos(theta), fitted by least
+        squares to the columns' circulations at their middles with min(15, ns / 2) terms; then
+        L = rho U G's integral = (pi / 2) rho U^2 b^2 A_1 and D = (pi / 2) rho U^2 b^2 sum_n n A_n^2
+        (Glauert), so that the span efficiency A_1^2 / sum_n n A_n^2 is at most 1, as Munk's
+        theorem has it for a flat wake (the lattice's near-field sum of forces, at low aspect
+        ratio and a few rings along the chord, gives more: 1.056 for the shipped planform at 8 x 16
+        rings, 1.026 at 16 x 32)."""
+        z = self.lattice.rings[-1, :, 1]
+        b, zc = float(z.max() - z.min()), 0.5 * float(z.max() + z.min())
+        G = self.G[-1][self.te]
+        theta = np.arccos(np.clip(-2 * (0.5 * (z[1:] + z[:-1]) - zc) / b, -1.0, 1.0))
+        n = np.arange(1, min(15, self.ns // 2) + 1)
+        A = np.linalg.lstsq(np.sin(np.outer(theta, n)), G / (2 * b * self.U), rcond=None)[0]
+        q = 0.5 * np.pi * self.rho * self.U ** 2 * b ** 2
+        return float(q * A[0]), float(q * np.sum(n * A ** 2))
+
     def bound_velocity(self, G: np.ndarray) -> np.ndarray:
         """The bound rings' velocity at the segments' force points, in the fin frame, with the
         rings at G (N,) (each segment's own point gets none of it)."""
