@@ -442,9 +442,13 @@ def test_the_free_wake_converges_in_steps_and_in_its_core(monkeypatch):
     case = load_case(ROOT / "configs" / "A-5L.yaml", {"swim": {"wake": "free", "cycles": 2}})
     s = prepare(case, ROOT / "meshes", water=False).system
 
+    runs = {}
+
     def thrust(steps, core):
-        monkeypatch.setattr(wk, "CORE", core)
-        return swim.run(s, case=with_values(case, {"swim.steps_per_cycle": steps}))[1]["mean_thrust"]
+        if (steps, core) not in runs:                # (128 steps at the default core serves both series)
+            monkeypatch.setattr(wk, "CORE", core)
+            runs[steps, core] = swim.run(s, case=with_values(case, {"swim.steps_per_cycle": steps}))[1]["mean_thrust"]
+        return runs[steps, core]
 
     by_steps = [thrust(n, 0.5 * n / 128) for n in (64, 128, 256)]
     d = np.abs(np.diff(by_steps))

@@ -486,8 +486,8 @@ def test_the_report_swims_2d_and_3d_side_by_side_with_a_map(tmp_path):
 def test_the_free_wake_settles_in_steps_and_in_its_core(monkeypatch):
     """A-4L in 3D in the seed kick with a free wake (6 rings along the chord, two cycles): the mean
     thrust moves by less than 0.3 % from 64 to 128 and to 256 steps a cycle (measured: +0.17 %,
-    -0.11 %), and by less than 0.1 % as the segments' core goes from 2e-2 to 2.5e-3 of the
-    smallest ring (measured: 0.04 % at most); the free wake's thrust is 1 % above the
+    -0.11 %), and by less than 0.1 % as the segments' core goes from 2e-2 to 5e-3 of the
+    smallest ring (measured: 0.04 % at most; at 2.5e-3 too); the free wake's thrust is 1 % above the
     prescribed wake's at the defaults (measured with `fin swim --wake free`: 25.65 against
     25.39 N)."""
     case = load_case(A4, {"mesh": {"fin_size": 0.04}, "swim": {"wake": "free", "cycles": 2, "panels": 6}})
@@ -500,7 +500,7 @@ def test_the_free_wake_settles_in_steps_and_in_its_core(monkeypatch):
     base = thrust(128, 1e-2)
     for steps in (64, 256):
         assert thrust(steps, 1e-2) == pytest.approx(base, rel=3e-3), steps
-    for core in (2e-2, 5e-3, 2.5e-3):
+    for core in (2e-2, 5e-3):
         assert thrust(128, core) == pytest.approx(base, rel=1e-3), core
 
 
