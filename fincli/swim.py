@@ -152,11 +152,15 @@ class SheetFlow:
         self.panels = self.sheet.n_terms
         self.resolution = {"panels": self.panels}
         self.aspect_ratio = math.inf                                   # a strip of infinite span
-        # a strip's far field: its lift, and no induced drag but the sheet's near-field round-off
-        self.trefftz = lambda o: (float(o["lift"]), -float(o["thrust"]))
 
     def frame(self) -> dict:
         return _frame(self.stream, self.sheet, self.structure)
+
+    @staticmethod
+    def trefftz(o: dict) -> tuple[float, float]:
+        """A strip's far field after the step `o`: its lift, and no induced drag but the sheet's
+        near-field round-off."""
+        return float(o["lift"]), -float(o["thrust"])
 
     def through(self) -> bool:
         return _through(self.stream, self.sheet)
@@ -198,11 +202,14 @@ class LatticeFlow:
         self.panels = nc                   # swim.panels' meaning: the rings along the chord
         self.resolution = {"panels": nc, "spanwise_rings": ns, "rings": nc * ns}
         self.aspect_ratio = span ** 2 / case.fin.planform.area
-        self.trefftz = lambda o: self.stream.trefftz()
         mid = 0.5 * (root.min() + root.max())
         self.line = np.column_stack([np.linspace(0.0, self.c, 33), np.full(33, mid)])
         self.outline = np.vstack([outline, outline[:1]])
         self.W_line = sys_.normal_rows(self.line)[0] @ self.V
+
+    def trefftz(self, o: dict) -> tuple[float, float]:
+        """The plate's lift and induced drag in the Trefftz plane after the last step (`Stream3D.trefftz`)."""
+        return self.stream.trefftz()
 
     def frame(self) -> dict:
         """The plate's mid-span line (deflected), its outline (rigid) and the wake's rings."""
@@ -242,6 +249,7 @@ class CurvedSheetFlow:
     fin's nonlinear reduced model (`flow.curved`, `hyperreduced`)."""
 
     series = SheetFlow.series
+    trefftz = staticmethod(SheetFlow.trefftz)
 
     def __init__(self, sys_: System, case, U: float, dt: float, motion: Motion, blocks: int, status=None):
         from .flow.curved import CurvedStream, large_structure
@@ -269,8 +277,6 @@ class CurvedSheetFlow:
         self.panels = self.sheet.n_terms
         self.resolution = {"panels": self.panels}
         self.aspect_ratio = math.inf                                   # a strip of infinite span
-        # a strip's far field: its lift, and no induced drag but the sheet's near-field round-off
-        self.trefftz = lambda o: (float(o["lift"]), -float(o["thrust"]))
         self.states = []
 
     def frame(self) -> dict:
@@ -335,7 +341,6 @@ class DeformedLatticeFlow(LatticeFlow):
         self.panels = nc                   # swim.panels' meaning: the rings along the chord
         self.resolution = {"panels": nc, "spanwise_rings": ns, "rings": nc * ns}
         self.aspect_ratio = span ** 2 / case.fin.planform.area
-        self.trefftz = lambda o: self.stream.trefftz()
         mid = 0.5 * (root.min() + root.max())
         self.line = np.column_stack([np.linspace(0.0, self.c, 33), np.full(33, mid)])
         self.outline = np.vstack([outline, outline[:1]])

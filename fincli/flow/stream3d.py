@@ -253,8 +253,11 @@ class Stream3D:
         (its rings at (1 - k) G_te + k G_last, k = 0, 1 / sub, ...)."""
         k = np.arange(self.sub) / self.sub
         u_new, u_last = lat.column_velocity(X, self._newest(te), self.core, np.stack([1 - k, k]))
-        G_last = self.wake_G[0] if len(self.wake_G) else np.zeros(self.ns)
-        return u_new, np.einsum("pjk,j->pk", u_last, G_last)
+        return u_new, np.einsum("pjk,j->pk", u_last, self._last_row())
+
+    def _last_row(self) -> np.ndarray:
+        """The circulation of the wake row shed last (zero before any)."""
+        return self.wake_G[0] if len(self.wake_G) else np.zeros(self.ns)
 
     def trefftz(self) -> tuple[float, float]:
         """The lift and the induced drag [N] of the last step's trailing-edge circulations, in the
@@ -285,8 +288,8 @@ class Stream3D:
         """The newest stretch's velocity at world points X with the trailing-edge rings at G_te:
         `newest_velocity`'s two parts summed, as one grid's sum."""
         k = (np.arange(self.sub) / self.sub)[:, None]
-        G_last = self.wake_G[0] if len(self.wake_G) else np.zeros(self.ns)
-        return lat.grid_velocity(X, self._newest(te), *_line_circulations((1 - k) * G_te + k * G_last), self.core)
+        rings = (1 - k) * G_te + k * self._last_row()
+        return lat.grid_velocity(X, self._newest(te), *_line_circulations(rings), self.core)
 
     def wake_velocity(self, X: np.ndarray, te: np.ndarray) -> np.ndarray:
         """The stored wake's velocity at world points X, the trailing edge at te (the grid's sum,

@@ -5,15 +5,15 @@ boundaries: a straight line across the blade at x = length for a ply given by it
 ply's own polygon for one given by its outline. Each resulting surface is a region of one
 laminate (the plies that cover its centre), so that elements never straddle a ply drop.
 Physical groups: `region<i>` (surfaces), `root` (the edge on x = 0), `tip` (the edges at the
-largest x) and `boundary` (the whole outline).
+largest x) and `boundary` (the whole outline). Quadrilaterals by Frontal-Delaunay for quads
+and Blossom recombination, of size mesh.fin_size; written to `<mesh_dir>/<name>.msh` and reused
+while the planform, the plies and the size stay the same (`meshing.cache`).
 
 A planform whose outline and ply outlines are their own mirror images about the middle of its
 span (`mirror_line`: every shipped one) is meshed on one half, z above that line, with the
 line as the physical group `mirror`, and the mesh read back is that half and its mirror image,
 joined on the line: so a symmetric fin is symmetric to round-off, and a symmetric kick gives no
-side force, roll or yaw. Quadrilaterals by Frontal-Delaunay for quads
-and Blossom recombination, of size mesh.fin_size; written to `<mesh_dir>/<name>.msh` and reused
-while the planform, the plies and the size stay the same (`meshing.cache`).
+side force, roll or yaw.
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ thrust / lift / moment histories (Figs. 3-8), the A-5L pressure field (Fig. 9) a
 per-cycle summary. `write_study_report(folder, out_dir)` writes one sweep's or optimisation's.
 
 One module per part of the report: `cases` (the result files read), `plots` (figures written
-atomically), `frequencies`, `dynamics`, `swimming` (with `swim`, `cruise` and `large`) and `study`.
+atomically), `frequencies`, `dynamics`, `swimming` (with `swim`, `cruise`, `large` and `wakes`) and `study`.
 """
 
 from __future__ import annotations
@@ -18,12 +18,11 @@ from pathlib import Path
 from .. import files
 from ..dynamic import LARGE_DEFLECTION
 from ..results import ResultError, solver_description
-from .cases import ResultCase, is_self_propelled, is_study, paper_tables, swim_deflection
+from .cases import ResultCase, is_free, is_self_propelled, is_study, paper_tables, swim_deflection
 from .dynamics import figure_histories, figure_pressure_snapshots, summary_table
 from .frequencies import figure_mode_shapes, figure_plate_modes, frequency_tables, mesh_check_notes, two_d_and_three_d
 from .study import write_study_report
 from .swimming import swimming_section
-from .wakes import is_free
 
 __all__ = ["is_study", "write_report", "write_study_report"]
 

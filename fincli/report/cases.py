@@ -93,6 +93,11 @@ def is_self_propelled(c: ResultCase) -> bool:
 
 
 
+def is_free(c: ResultCase) -> bool:
+    """A swim whose wake was free (moved by the velocity it and the fin induce)."""
+    return c.swim is not None and str(c.swim["attrs"].get("wake", "prescribed")) == "free"
+
+
 def swim_deflection(c: ResultCase) -> str:
     return str(c.swim["attrs"].get("deflection", "small")) if c.swim is not None else "small"
 

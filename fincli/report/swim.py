@@ -96,8 +96,9 @@ def figure_wake(c: ResultCase, out: Path) -> str:
 
 
 
-def animation_swim(c: ResultCase, out: Path) -> str:
-    """One cycle of the fin and its wake as a GIF (matplotlib's Pillow writer)."""
+def animation_swim(c: ResultCase, out: Path, name: str | None = None) -> str:
+    """One cycle of the fin and its wake as a GIF (matplotlib's Pillow writer), out / name
+    (swim_<case>.gif unless given)."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     fr = swim_frames(c.path)
@@ -123,7 +124,7 @@ def animation_swim(c: ResultCase, out: Path) -> str:
         title.set_text(f"{c.name}: t = {fr['time'][i]:.2f} s")
 
     anim = FuncAnimation(fig, draw, frames=len(fr["time"]))
-    name = f"swim_{c.name}.gif"
+    name = name or f"swim_{c.name}.gif"
     with files.atomic(out / name) as tmp:
         anim.save(str(tmp), writer=PillowWriter(fps=8))
     plt.close(fig)

@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 
 from ..dynamic import LARGE_DEFLECTION
-from .cases import ResultCase, is_self_propelled, rank_key, swim_deflection
+from .cases import ResultCase, is_free, is_self_propelled, rank_key, swim_deflection
 from .cruise import cruise_curves_part, cruise_table, study_cruise_curve
 from .large import small_and_large
-from .wakes import free_and_prescribed, is_free
+from .wakes import free_and_prescribed
 from .swim import animation_swim, figure_swim_curves, figure_swim_map, figure_wake, study_swim_curves, study_swim_map
 
 

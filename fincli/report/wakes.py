@@ -14,10 +14,6 @@ from .plots import pyplot, save
 from .swim import draw_views, swim_box, animation_swim, swim_frames
 
 
-def is_free(c: ResultCase) -> bool:
-    return c.swim is not None and str(c.swim["attrs"].get("wake", "prescribed")) == "free"
-
-
 def free_and_prescribed(prescribed: list[ResultCase], free: list[ResultCase], out: Path) -> list[str]:
     """For each layup swum with both wakes: efficiency, thrust, power and lift, how far each
     moved, the two wakes' pictures and the free one's GIF."""
@@ -41,16 +37,8 @@ def free_and_prescribed(prescribed: list[ResultCase], free: list[ResultCase], ou
     for c, d in pairs:
         lines += [f"The wakes of {c.name} at the end of the last cycle, prescribed and free:", "",
                   f"![{c.name} prescribed and free wake]({figure_two_wakes(c, d, out)})", "",
-                  f"The free wake's last cycle: ![{c.name} free wake]({animation_swim(_renamed(d, '-free'), out)})", ""]
+                  f"The free wake's last cycle: ![{c.name} free wake]({animation_swim(d, out, f'swim_{d.name}-free.gif')})", ""]
     return lines
-
-
-def _renamed(c: ResultCase, suffix: str) -> ResultCase:
-    """The case under another name, so that its figures do not overwrite the prescribed one's."""
-    d = object.__new__(type(c))
-    d.__dict__.update(c.__dict__)
-    d.name = c.name + suffix
-    return d
 
 
 def figure_two_wakes(prescribed: ResultCase, free: ResultCase, out: Path) -> str:
