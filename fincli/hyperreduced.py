@@ -40,6 +40,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 from scipy.optimize import nnls
 
 RITZ = 4                   # leading Ritz vectors whose modal derivatives join the basis
@@ -55,14 +56,19 @@ MIXTURES = 3               # ... and random mixtures of them
 class ReducedNonlinear:
     """The reduced internal force of a large-deflection model on the K-orthonormal basis V (n, m).
 
-    elements (k,) and weights (k,): the sample; Ve (k, nd, m): V's rows at their dofs (zero for a
-    supported dof); kernel(elements) -> on(ue (k, nd), tangent) -> (f_e, K_e or None): the model's
-    element force and tangent on the sample."""
+    elements (k,) and weights (k,): the sample; dofs (k, nd): their dofs in V's numbering (-1 for a
+    supported one); kernel(elements) -> on(ue (k, nd), tangent) -> (f_e, K_e or None): the model's
+    element force and tangent on the sample.
+
+    The sums over the sample are taken on the dofs it touches: the elements' weighted shares
+    scattered there (S, sparse, a weight a column), then V's rows there, V_u^T (S f_e) and
+    V_u^T (S K_e V_e). Neighbouring elements share their nodes, so that is about a third of the
+    products of summing V_e^T K_e V_e element by element."""
 
     V: np.ndarray
     elements: np.ndarray
     weights: np.ndarray
-    Ve: np.ndarray
+    dofs: np.ndarray
     kernel: object
     linear: int                    # the first `linear` columns of V are the linear basis
 
@@ -71,24 +77,51 @@ class ReducedNonlinear:
         return self.V.shape[1]
 
     def __post_init__(self):
-        k, nd, m = self.Ve.shape
-        self._wV = (self.weights[:, None, None] * self.Ve).reshape(k * nd, m)
+        self.Ve = _element_rows(self.V, self.dofs)          # (k, nd, m)
+        k, nd = self.dofs.shape
+        flat = self.dofs.ravel()
+        used = np.unique(flat[flat >= 0])
+        at = flat >= 0
+        self._S = sp.csr_matrix((np.repeat(self.weights, nd)[at], (np.searchsorted(used, flat[at]), np.flatnonzero(at))),
+                                shape=(len(used), k * nd))
+        self._Vu = np.ascontiguousarray(self.V[used])
+        self._local = np.where(self.dofs >= 0, np.searchsorted(used, self.dofs), len(used))   # -1 -> a zero row
         self._on = self.kernel(self.elements)               # the model's kernel on the sample
+
+    def _at(self, q: np.ndarray) -> np.ndarray:
+        """The sample's element displacements (k, nd) at q."""
+        return np.append(self._Vu @ q, 0.0)[self._local]
 
     def force(self, q: np.ndarray) -> np.ndarray:
         """f_r(q) (m,)."""
-        fe, _ = self._on(self.Ve @ q, False)
-        return self._wV.T @ fe.ravel()
+        fe, _ = self._on(self._at(q), False)
+        return self._Vu.T @ (self._S @ fe.ravel())
 
-    def relax(self, q: np.ndarray, iterations: int = 3) -> np.ndarray:
+    def relax(self, q: np.ndarray, iterations: int = 3, tangent: np.ndarray | None = None) -> np.ndarray:
         """q with its modal-derivative coordinates (the fin's shortening, quadratic in its bending)
         solved for the internal force alone at q's linear ones: `iterations` chord iterations on
-        that block, its tangent at q. A time step's predictor, extrapolated, carries the membrane
-        forces of a stretch the fin does not make; relaxed, Newton's iterations of the step start on
-        the inextensible manifold."""
+        that block, its tangent at q, or the `tangent` (m, m) given, one taken nearby, for as long
+        as the iterations contract with it. A time step's predictor, extrapolated, carries the
+        membrane forces of a stretch the fin does not make; relaxed, Newton's iterations of the
+        step start on the inextensible manifold."""
         k = self.linear
         if self.size == k:
             return q
+        q = q.copy()
+        Kt = (self.tangent(q)[1] if tangent is None else tangent)[k:, k:]
+        last = np.inf
+        for _ in range(iterations):
+            dq = np.linalg.solve(Kt, -self.force(q)[k:])
+            size = np.linalg.norm(dq)
+            if tangent is not None and size > 0.5 * last:           # not contracting: the tangent here
+                tangent, Kt = None, self.tangent(q)[1][k:, k:]
+                dq = np.linalg.solve(Kt, -self.force(q)[k:])
+                size = np.linalg.norm(dq)
+            q[k:] += dq
+            last = size
+            if size <= 1e-3 * (np.linalg.norm(q[k:]) + 1e-300):
+                break
+        return q
         q = q.copy()
         Kt = self.tangent(q)[1][k:, k:]
         for _ in range(iterations):
@@ -100,9 +133,9 @@ class ReducedNonlinear:
 
     def tangent(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(f_r(q), df_r/dq (m, m))."""
-        fe, Kt = self._on(self.Ve @ q, True)
+        fe, Kt = self._on(self._at(q), True)
         k, nd, m = self.Ve.shape
-        return self._wV.T @ fe.ravel(), self._wV.T @ np.matmul(Kt, self.Ve).reshape(k * nd, m)
+        return self._Vu.T @ (self._S @ fe.ravel()), self._Vu.T @ (self._S @ np.matmul(Kt, self.Ve).reshape(k * nd, m))
 
 
 def quadratic_force(force, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -253,7 +286,7 @@ def build(large, V1: np.ndarray, K, M, solve, tip_rows: np.ndarray, length: floa
     elements, weights, err = fit_weights(G, tol)
     say(f"large deflection: {V.shape[1]} vectors ({m1} linear, {T.shape[1]} modal derivatives), the internal "
         f"force on {len(elements)} of {len(large.element_dofs)} elements (fit {err:.1e})")
-    rom = ReducedNonlinear(V, elements, weights, _element_rows(V, large.element_dofs[elements]), large.kernel, m1)
+    rom = ReducedNonlinear(V, elements, weights, large.element_dofs[elements], large.kernel, m1)
     return rom, {"linear": m1, "derivatives": T.shape[1], "sample": len(elements), "fit": err,
                  "elements": len(large.element_dofs)}
 

@@ -40,6 +40,8 @@ from .stream3d import Stream3D
 
 TOLERANCE = 1e-6
 MAX_ITERATIONS = 30
+HOLD = 1e-2                # an iteration that moved the state by less than this, and by less than
+CONTRACTION = 0.25         # this times the one before it, keeps the plate's tangent for the next
 
 
 class DeformedStream3D(Stream3D):
@@ -81,6 +83,7 @@ class DeformedStream3D(Stream3D):
         st.rows["seg"] = np.einsum("sp,cpm->csm", Wseg, st.rows["corners"])
         st.W_s = st.rows["seg"][1]
         self.q_hist = []
+        self.held = None                   # the plate's reduced tangent at the last step's start
         self.iterations = []
         self.G_hist = []
         self.m = st.size
@@ -118,7 +121,7 @@ class DeformedStream3D(Stream3D):
         t = (self.n + 1) * self.dt
         O, R, _, thd = self.frame(t)
         q = extrapolate(self.q_hist, self.q[-1])
-        q = self.structure.rom.relax(q)
+        q = self.structure.rom.relax(q, tangent=self.held)
         G = extrapolate(self.G_hist, self.G[-1])
         corners = self.points(q, "corners")
         Pk, Ps = self.points(q, "colloc"), self.points(q, "seg")
@@ -138,7 +141,7 @@ class DeformedStream3D(Stream3D):
                "v_prev_s": np.einsum("pjk,j->pk", u_new[nk:], self.G[-1][self.te]), "te_now": te_now}
         return ctx, np.concatenate([q, G])
 
-    def _residual(self, x: np.ndarray, ctx: dict, jacobian: bool = True):
+    def _residual(self, x: np.ndarray, ctx: dict, jacobian: bool = True, held: np.ndarray | None = None):
         st, L, rho = self.structure, self.lattice, self.rho
         m, N = self.m, self.nc * self.ns
         q, G = x[:m], x[m:]
@@ -171,12 +174,12 @@ class DeformedStream3D(Stream3D):
         Fu = rho * (dG * area)[:, None] * nw
         Fs_f, Fu_f = Fs @ R, Fu @ R                                # fin frame
         Qw = np.einsum("cpm,pc->m", rows["seg"], Fs_f) + np.einsum("cpm,pc->m", rows["centroid"], Fu_f)
-        fr, Kt = st.rom.tangent(q) if jacobian else (st.rom.force(q), None)
+        fr, Kt = st.rom.tangent(q) if jacobian and held is None else (st.rom.force(q), held)
         res_s = (st.M @ qdd + (st.C @ qd if st.C is not None else 0.0) + fr - st.F @ c - c[2] * (st.MJ @ q)
                  - c[3] * (st.Mxy @ q) - 2 * thd * (st.MJ @ qd) - Qw)
         res = np.concatenate([res_s, res_f])
         out = {"Fs": Fs, "Fu": Fu, "Vs": Vs, "Xs": Xs, "nw": nw, "Pc": Pc, "qd": qd, "dG": dG, "Qw": Qw,
-               "corners": corners}
+               "corners": corners, "Kt": Kt}
         if not jacobian:
             return res, None, out
         Jm = np.zeros((m + N, m + N))
@@ -184,7 +187,7 @@ class DeformedStream3D(Stream3D):
                       - c[3] * st.Mxy - 2 * thd * bq * st.MJ)
         # the loads in G: d Fs / d G = rho (Qs x l) seg_rows, d Fu / d G = rho bg A n
         kj = rho * np.cross(Qs, l) @ R                              # (S, 3) fin frame, per unit g_s
-        dQw_G = np.einsum("cpm,pc,pn->mn", rows["seg"], kj, self.seg_rows) \
+        dQw_G = (self.seg_sparse.T @ np.einsum("cpm,pc->pm", rows["seg"], kj)).T \
             + np.einsum("cpm,pc->mp", rows["centroid"], rho * bg * area[:, None] * n)
         Jm[:m, m:] = -dQw_G
         # the loads in q: the plate's velocity in Qs (its frame velocity and R u')
@@ -192,7 +195,8 @@ class DeformedStream3D(Stream3D):
         turn = np.stack([-RUs[1], RUs[0], np.zeros_like(RUs[2])])
         dQs = -(bq * RUs + thd * turn)                               # (3, S, m)
         dFs = rho * gs[:, None, None] * np.cross(np.moveaxis(dQs, 0, -1), l[:, None, :])   # (S, m, 3) world
-        Jm[:m, :m] -= np.einsum("cpm,pnc->mn", rows["seg"], np.einsum("pmk,kc->pmc", dFs, R))
+        S = len(l)
+        Jm[:m, :m] -= rows["seg"].reshape(3 * S, m).T @ np.moveaxis(dFs @ R, 2, 0).reshape(3 * S, m)
         # the flux in q: the plate's velocity and its moved points, and the normals' turn
         RUk = np.einsum("ab,bpm->apm", R, rows["colloc"])
         turnk = np.stack([-RUk[1], RUk[0], np.zeros_like(RUk[2])])
@@ -212,13 +216,17 @@ class DeformedStream3D(Stream3D):
         ctx, x = self._begin()
         m = self.m
         res, A, out = self._residual(x, ctx)
+        self.held = out["Kt"]
+        last = np.inf
         for it in range(1, MAX_ITERATIONS + 1):
             dx = np.linalg.solve(A, -res)
             x = x + dx
             change = max(np.linalg.norm(dx[:m]) / (np.linalg.norm(x[:m]) + np.linalg.norm(self.q[-1]) + 1e-300),
                          np.linalg.norm(dx[m:]) / (np.linalg.norm(x[m:]) + 1e-300))
             done = change <= TOLERANCE or it == MAX_ITERATIONS
-            res, A, out = self._residual(x, ctx, jacobian=not done)
+            hold = change <= HOLD and change <= CONTRACTION * last       # converging fast: the tangent kept
+            res, A, out = self._residual(x, ctx, jacobian=not done, held=out["Kt"] if hold else None)
+            last = change
             if done:
                 break
         self.iterations.append(it)

@@ -171,14 +171,26 @@ _UC = (0, 2, 1)
 _BC = (3, 4)
 
 
-@numba.njit(cache=True)
+CHUNKS = 8                  # the kernel's element chunks, shared out among the threads
+
+
+@numba.njit(cache=True, parallel=True)
 def _kernel(ue, X, C, what):
     """Per element (ue (ne, 20) node-major (u_x, u_z, w, beta_x, beta_z)): f_e (ne, 20), with
-    what = 2 the tangent K_e (ne, 20, 20), and the strain energy (ne,)."""
+    what = 2 the tangent K_e (ne, 20, 20), and the strain energy (ne,); the elements in CHUNKS
+    chunks over the threads."""
     ne = ue.shape[0]
     fe = np.zeros((ne, 20))
     Ke = np.zeros((ne if what == 2 else 0, 20, 20))
     en = np.zeros(ne)
+    for c in numba.prange(CHUNKS):
+        _span(ue, X, C, what, c * ne // CHUNKS, (c + 1) * ne // CHUNKS, fe, Ke, en)
+    return fe, Ke, en
+
+
+@numba.njit(cache=True)
+def _span(ue, X, C, what, lo, hi, fe, Ke, en):
+    """`_kernel` on the elements lo to hi - 1, into fe, Ke, en; its scratch its own."""
     gp = np.array([[-1.0, -1.0], [1.0, -1.0], [-1.0, 1.0], [1.0, 1.0]]) / np.sqrt(3.0)
     xin = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
     tying = np.array([[0.0, 1.0], [0.0, -1.0], [-1.0, 0.0], [1.0, 0.0]])
@@ -197,6 +209,9 @@ def _kernel(ue, X, C, what):
     Nt = np.zeros((4, 4))
     dNt = np.zeros((4, 4))      # dN_i / dxi_r at tying point t (r = 0 for A, C; 1 for B, D)
     wt = np.zeros(4)
+    dNx, dNz, N, dxi, deta = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+    ux, uz, ddx, ddz, xx, xz = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
+    cs = np.zeros((2, 4))
     for t in range(4):
         for i in range(4):
             Nt[t, i] = 0.25 * (1 + tying[t, 0] * xin[i, 0]) * (1 + tying[t, 1] * xin[i, 1])
@@ -204,7 +219,7 @@ def _kernel(ue, X, C, what):
                 dNt[t, i] = 0.25 * xin[i, 0] * (1 + tying[t, 1] * xin[i, 1])
             else:
                 dNt[t, i] = 0.25 * xin[i, 1] * (1 + tying[t, 0] * xin[i, 0])
-    for el_ in range(ne):
+    for el_ in range(lo, hi):
         for t in range(4):
             wt[t] = 0.0
         for i in range(4):
@@ -219,16 +234,16 @@ def _kernel(ue, X, C, what):
             for i in range(4):
                 Xr0 += dNt[t, i] * X[el_, i, 0]
                 Xr2 += dNt[t, i] * X[el_, i, 1]
-            xr = np.array([Xr0, 0.0, Xr2])
-            dv = np.zeros(3)
+            xr = xr_t[t]
+            xr[0], xr[1], xr[2] = Xr0, 0.0, Xr2
+            dv = dt_t[t]
+            dv[0] = dv[1] = dv[2] = 0.0
             dvm = 0.0                            # sum N_t (d_y - 1)
             for i in range(4):
                 for c in range(3):
                     xr[c] += dNt[t, i] * ue[el_, 5 * i + _UC[c]]
                     dv[c] += Nt[t, i] * d[i, c]
                 dvm += Nt[t, i] * dmy[i]
-            xr_t[t] = xr
-            dt_t[t] = dv
             et[t] = xr[0] * dv[0] + xr[1] * (1.0 + dvm) + xr[2] * dv[2]    # reference X,r . e_y = 0
             for k in range(20):
                 gt[t, k] = 0.0
@@ -243,11 +258,6 @@ def _kernel(ue, X, C, what):
         for q in range(4):
             xi, eta = gp[q, 0], gp[q, 1]
             # shape gradients
-            dNx = np.zeros(4)
-            dNz = np.zeros(4)
-            N = np.zeros(4)
-            dxi = np.zeros(4)
-            deta = np.zeros(4)
             for i in range(4):
                 N[i] = 0.25 * (1 + xi * xin[i, 0]) * (1 + eta * xin[i, 1])
                 dxi[i] = 0.25 * xin[i, 0] * (1 + eta * xin[i, 1])
@@ -264,10 +274,8 @@ def _kernel(ue, X, C, what):
                 dNx[i] = i00 * dxi[i] + i01 * deta[i]
                 dNz[i] = i10 * dxi[i] + i11 * deta[i]
             w = abs(det)                         # the 2 x 2 rule's weights are 1
-            ux = np.zeros(3)                     # du/dx, du/dz: the strains from them, not from |x,x|^2 - 1,
-            uz = np.zeros(3)                     # whose cancellation leaves A times 1e-16 against the bending
-            ddx = np.zeros(3)
-            ddz = np.zeros(3)
+            for c in range(3):                   # du/dx, du/dz: the strains from them, not from |x,x|^2 - 1,
+                ux[c] = uz[c] = ddx[c] = ddz[c] = 0.0   # whose cancellation leaves A times 1e-16 against the bending
             for i in range(4):
                 for c in range(3):
                     ux[c] += dNx[i] * ue[el_, 5 * i + _UC[c]]
@@ -275,8 +283,8 @@ def _kernel(ue, X, C, what):
                     dm = dmy[i] if c == 1 else d[i, c]      # d - e_y: the same gradient, no cancellation
                     ddx[c] += dNx[i] * dm
                     ddz[c] += dNz[i] * dm
-            xx = np.array([1.0 + ux[0], ux[1], ux[2]])
-            xz = np.array([uz[0], uz[1], 1.0 + uz[2]])
+            xx[0], xx[1], xx[2] = 1.0 + ux[0], ux[1], ux[2]
+            xz[0], xz[1], xz[2] = uz[0], uz[1], 1.0 + uz[2]
             e[0] = ux[0] + 0.5 * _dot(ux, ux)
             e[1] = uz[2] + 0.5 * _dot(uz, uz)
             e[2] = ux[2] + uz[0] + _dot(ux, uz)
@@ -286,7 +294,8 @@ def _kernel(ue, X, C, what):
             # MITC4: e_xi = (1 + eta)/2 e(A) + (1 - eta)/2 e(C), e_eta = (1 - xi)/2 e(B) + (1 + xi)/2 e(D);
             # gamma_s = inv[s, 0] e_xi + inv[s, 1] e_eta
             cA, cC, cB, cD = 0.5 * (1 + eta), 0.5 * (1 - eta), 0.5 * (1 - xi), 0.5 * (1 + xi)
-            cs = np.array([[i00 * cA, i00 * cC, i01 * cB, i01 * cD], [i10 * cA, i10 * cC, i11 * cB, i11 * cD]])
+            cs[0, 0], cs[0, 1], cs[0, 2], cs[0, 3] = i00 * cA, i00 * cC, i01 * cB, i01 * cD
+            cs[1, 0], cs[1, 1], cs[1, 2], cs[1, 3] = i10 * cA, i10 * cC, i11 * cB, i11 * cD
             e[6] = cs[0, 0] * et[0] + cs[0, 1] * et[1] + cs[0, 2] * et[2] + cs[0, 3] * et[3]
             e[7] = cs[1, 0] * et[0] + cs[1, 1] * et[1] + cs[1, 2] * et[2] + cs[1, 3] * et[3]
             for a in range(8):
@@ -395,7 +404,6 @@ def _kernel(ue, X, C, what):
             for a in range(20):
                 for b in range(a):
                     Ke[el_, a, b] = Ke[el_, b, a]
-    return fe, Ke, en
 
 
 def pressure_load(mesh, u: np.ndarray, p: float, stiffness: bool = False):
