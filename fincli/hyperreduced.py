@@ -50,6 +50,8 @@ FIT_TOLERANCE = 1e-5       # the weights' fit: |G w - b| <= FIT_TOLERANCE |b| on
 BATCH = 32                 # elements the greedy adds at a time
 AMPLITUDES = (0.25, 0.5)  # training tip deflections of each Ritz vector, in fin lengths ...
 MIXTURES = 3               # ... and random mixtures of them
+HOLD = 1e-2                # a Newton iteration of a step that moved the state by less than this ...
+CONTRACTION = 0.25         # ... and by less than this times the one before keeps the fin's tangent
 
 
 @dataclass
@@ -136,6 +138,16 @@ class ReducedNonlinear:
         fe, Kt = self._on(self._at(q), True)
         k, nd, m = self.Ve.shape
         return self._Vu.T @ (self._S @ fe.ravel()), self._Vu.T @ (self._S @ np.matmul(Kt, self.Ve).reshape(k * nd, m))
+
+
+def holds(change: float, last: float) -> bool:
+    """Does a step's Newton iteration keep the reduced tangent for the next one? Once the
+    iterations contract fast (the last relative change under HOLD and under CONTRACTION times the
+    one before), the tangent at the next state differs from this one's by about the change: the
+    iterations stay fast, at a force evaluation where the tangent costs several. (Held from the
+    first iteration instead, a plate's swim diverged: its stiff stretch makes the tangent turn
+    fast until the state is near.)"""
+    return change <= HOLD and change <= CONTRACTION * last
 
 
 def quadratic_force(force, a: np.ndarray, b: np.ndarray) -> np.ndarray:

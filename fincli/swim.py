@@ -296,8 +296,12 @@ class CurvedSheetFlow:
             return False
         P = s.midline(s.q[-1], s.n * s.dt)
         z = w.centres[:-10]
+        r = 0.02 * self.c
+        z = z[np.all((z >= P.min(axis=0) - r) & (z <= P.max(axis=0) + r), axis=1)]     # near the fin's box only
+        if not len(z):
+            return False
         d = np.min(np.linalg.norm(z[:, None, :] - P[None, :, :], axis=2), axis=1)
-        return bool(d.min() < 0.02 * self.c)
+        return bool(d.min() < r)
 
     def check(self, last: int) -> dict:
         """The reduced fin against the full plies at the last cycle's largest bend

@@ -34,14 +34,13 @@ from __future__ import annotations
 import numpy as np
 
 from . import lattice as lat
+from ..hyperreduced import holds
 from .curved import extrapolate
 from .stream2d import bdf
 from .stream3d import Stream3D
 
 TOLERANCE = 1e-6
 MAX_ITERATIONS = 30
-HOLD = 1e-2                # an iteration that moved the state by less than this, and by less than
-CONTRACTION = 0.25         # this times the one before it, keeps the plate's tangent for the next
 
 
 class DeformedStream3D(Stream3D):
@@ -224,8 +223,7 @@ class DeformedStream3D(Stream3D):
             change = max(np.linalg.norm(dx[:m]) / (np.linalg.norm(x[:m]) + np.linalg.norm(self.q[-1]) + 1e-300),
                          np.linalg.norm(dx[m:]) / (np.linalg.norm(x[m:]) + 1e-300))
             done = change <= TOLERANCE or it == MAX_ITERATIONS
-            hold = change <= HOLD and change <= CONTRACTION * last       # converging fast: the tangent kept
-            res, A, out = self._residual(x, ctx, jacobian=not done, held=out["Kt"] if hold else None)
+            res, A, out = self._residual(x, ctx, jacobian=not done, held=out["Kt"] if holds(change, last) else None)
             last = change
             if done:
                 break
