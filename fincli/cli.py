@@ -174,6 +174,12 @@ def validate(config: Path = typer.Argument(..., help="YAML case file.")):
         case = _load(config)
         typer.echo(case.resolved_yaml(), nl=False)
         typer.echo(f"# {config}: valid ({len(case.fin.layers)} plies, output {case.output_path})", err=True)
+        pf = case.fin.planform
+        if pf is not None and pf.family is not None:
+            zs = [z for _, z in pf.outline]
+            typer.echo(f"# planform: {pf.family}, {pf.length:g} m long, {max(zs) - min(zs):g} m across, area "
+                       f"{pf.area:.4g} m^2 (aspect ratio {(max(zs) - min(zs)) ** 2 / pf.area:.3g}), an outline of "
+                       f"{len(pf.outline)} points", err=True)
 
 
 @app.command()

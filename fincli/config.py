@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from . import planforms
+
 from .materials import RULES, Orthotropic, is_positive_definite
 
 
@@ -91,7 +93,7 @@ DEFAULTS: dict[str, Any] = {
 }
 
 LAYER_KEYS = ("length", "angle", "thickness", "material", "outline")
-PLANFORM_KEYS = ("outline", "sides")
+PLANFORM_KEYS = ("outline", "family", "sides")
 ORTHO_KEYS = ("E1", "E2", "E3", "G12", "G13", "G23", "nu12", "nu13", "nu23", "density")
 MICRO_KEYS = ("rule", "fiber_fraction", "fiber", "matrix")
 PHASE_KEYS = ("E", "nu", "density")
@@ -119,6 +121,8 @@ class Planform:
 
     outline: tuple                 # ((x, z), ...) [m], a polygon
     sides: str = "free"            # free | cylindrical (side edges held as in cylindrical bending)
+    family: str | None = None      # the family that generated the outline (`planforms`), if one did
+    parameters: tuple = ()         # and its values, ((key, value), ...)
 
     @property
     def length(self) -> float:
@@ -439,9 +443,21 @@ def _resolve_extends(data: dict, path: Path | None, source: str, chain: tuple = 
         raise ConfigError(source, "extends", f"file '{parent}' not found (looked for {ppath})")
     pdata = read_yaml(ppath, str(ppath))
     pdata = _resolve_extends(pdata, ppath, str(ppath), chain + (ppath,))
-    merged = deep_merge({k: v for k, v in pdata.items() if k not in ("extends", "name")},
+    merged = deep_merge(_shape_replaced({k: v for k, v in pdata.items() if k not in ("extends", "name")}, data),
                         {k: v for k, v in data.items() if k != "extends"})
     return merged
+
+
+def _shape_replaced(base: dict, over: dict) -> dict:
+    """base without its planform's shape (an outline, or a family and its parameters) where `over`
+    gives one: a planform is one shape, replaced whole, not merged key by key (its `sides` kept)."""
+    pf_over = (over.get("fin") or {}).get("planform") if isinstance(over.get("fin"), dict) else None
+    pf = (base.get("fin") or {}).get("planform") if isinstance(base.get("fin"), dict) else None
+    if not (isinstance(pf_over, dict) and isinstance(pf, dict) and ("outline" in pf_over or "family" in pf_over)):
+        return base
+    out = copy.deepcopy(base)
+    out["fin"]["planform"] = {k: v for k, v in pf.items() if k == "sides"}
+    return out
 
 
 def load_case(path: str | Path, overrides: dict | None = None) -> Case:
@@ -607,15 +623,47 @@ def _polygon(ck: Checker, value, key: str) -> tuple:
 
 
 def _planform(ck: Checker, value, key: str = "fin.planform") -> Planform:
-    ck.keys(value, PLANFORM_KEYS, key)
+    ck.keys(value, PLANFORM_KEYS + tuple(k for req, opt in planforms.FAMILIES.values() for k in req + opt), key)
+    sides = ck.choice(value.get("sides", "free"), join_key(key, "sides"), ("free", "cylindrical"))
+    if "family" in value:
+        return _planform_family(ck, value, key, sides)
+    for k in value:
+        if k not in PLANFORM_KEYS:
+            ck.fail(join_key(key, k), "a family's parameter: give fin.planform.family (one of "
+                                      f"{', '.join(planforms.FAMILIES)}), or an outline alone")
     if "outline" not in value:
-        ck.fail(join_key(key, "outline"), "required: the blade's outline, a polygon [[x, z], ...] in metres")
+        ck.fail(join_key(key, "outline"), "required: the blade's outline, a polygon [[x, z], ...] in metres, "
+                                          f"or a family ({', '.join(planforms.FAMILIES)}) with its parameters")
     pts = _polygon(ck, value["outline"], join_key(key, "outline"))
     xs = [x for x, _ in pts]
     if min(xs) != 0.0 or sum(1 for x in xs if x == 0.0) < 2:
         ck.fail(join_key(key, "outline"), "the root edge lies on x = 0: at least two points with x = 0 and none below")
-    sides = ck.choice(value.get("sides", "free"), join_key(key, "sides"), ("free", "cylindrical"))
     return Planform(pts, sides)
+
+
+def _planform_family(ck: Checker, value: dict, key: str, sides: str) -> Planform:
+    """`fin.planform: {family: ..., <its parameters>}`: the outline it generates (`planforms`)."""
+    fam = ck.choice(value["family"], join_key(key, "family"), tuple(planforms.FAMILIES))
+    req, opt = planforms.FAMILIES[fam]
+    for k in value:
+        if k not in ("family", "sides") + req + opt:
+            why = "an outline or a family, not both" if k == "outline" else \
+                f"not a {fam}'s parameter (its keys: {', '.join(req + opt)})"
+            ck.fail(join_key(key, k), why)
+    vals = {}
+    for k in req + opt:
+        if k not in value:
+            if k in req:
+                ck.fail(join_key(key, k), f"required for a {fam} planform")
+            continue
+        vals[k] = value[k] if k == "trailing_edge" else ck.number(value[k], join_key(key, k))
+    try:
+        pts = planforms.outline(fam, vals, key)
+    except planforms.PlanformError as e:
+        ck.fail(e.key, e.reason)
+    if "trailing_edge" in vals:
+        vals["trailing_edge"] = tuple(tuple(float(c) for c in p) for p in vals["trailing_edge"])
+    return Planform(pts, sides, fam, tuple((k, vals[k]) for k in req + opt if k in vals))
 
 
 def check_pool(case: "Case") -> None:

@@ -184,8 +184,7 @@ class LatticeFlow:
         outline = np.asarray(case.fin.planform.outline, float)
         self.c = case.fin.planform.length
         span = float(np.ptp(outline[:, 1]))
-        nc = case.swim.panels or CHORD_PANELS
-        ns = 2 * int(math.ceil(nc * span / self.c))
+        nc, ns = lattice_rings(case)
         self.lattice = Lattice.of(outline, nc, ns)
         self.area = case.fin.planform.area                  # the friction's and coefficients' area
         self.structure, self.V = memo(sys_, ("lattice", nc, ns, blocks, _damping(case)),
@@ -323,8 +322,7 @@ class DeformedLatticeFlow(LatticeFlow):
         self.sys_, self.case = sys_, case
         self.c = case.fin.planform.length
         span = float(np.ptp(outline[:, 1]))
-        nc = case.swim.panels or CHORD_PANELS
-        ns = 2 * int(math.ceil(nc * span / self.c))
+        nc, ns = lattice_rings(case)
         self.lattice = Lattice.of(outline, nc, ns)
         self.area = case.fin.planform.area
         self.rom, self.rom_info = memo(sys_, ("large lattice", nc, ns, blocks), lambda: _large_rom(
@@ -417,7 +415,18 @@ def lattice_basis(sys_: System, lattice, blocks: int) -> np.ndarray:
 FLOWS = {"sheet": SheetFlow, "lattice": LatticeFlow}
 LARGE_FLOWS = {"sheet": CurvedSheetFlow, "lattice": DeformedLatticeFlow}
 DIVERGED = 1.0             # a run stops once the tip deflects by more than this many fin lengths
-CHORD_PANELS = 8           # the lattice's chordwise rings by default; spanwise twice as many per chord
+CHORD_PANELS = 8           # the lattice's rings along the chord by default ...
+SPAN_DENSITY = 2.0         # ... and across the span, this many times as many per metre (an even count)
+
+
+def lattice_rings(case) -> tuple[int, int]:
+    """The lattice's rings (along the chord, across the span) of a plate's swim: `swim.panels` or
+    CHORD_PANELS along the chord c; across the span b, SPAN_DENSITY times as many a metre, rounded
+    up to an even count (a ring edge on the centre line)."""
+    outline = np.asarray(case.fin.planform.outline, float)
+    nc = case.swim.panels or CHORD_PANELS
+    span = float(np.ptp(outline[:, 1]))
+    return nc, 2 * int(math.ceil(SPAN_DENSITY * nc * span / (2 * case.fin.planform.length)))
 
 
 def flow_of(case):

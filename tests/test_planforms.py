@@ -1,0 +1,157 @@
+"""Planform families (`fin.planform: {family: ...}`): each outline against its closed-form area
+and symmetry, the errors of each key out of range, the shape replaced whole through `extends`,
+the elliptic family's span efficiency on the steady lattice, and a family swum end to end."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+
+from fincli import planforms
+from fincli.config import ConfigError, load_case
+from fincli.flow import stream3d as s3
+from fincli.flow.lattice import Lattice
+
+from conftest import fin
+
+ROOT = Path(__file__).resolve().parents[1]
+A4 = ROOT / "configs" / "3d" / "A-4L.yaml"
+B, C = 0.7, 0.6                      # span and chord [m]
+
+
+def _area(P: np.ndarray) -> float:
+    return 0.5 * abs(np.sum(P[:, 0] * np.roll(P[:, 1], -1) - np.roll(P[:, 0], -1) * P[:, 1]))
+
+
+def _lunate_area(chord, sweep, root, span):
+    """Twice the half's: under the trailing edge x = C + T (z/s)^2 from 0 to s, less the part ahead
+    of the outer edge x = (C + T) ((z - r) / (s - r))^2 from r to s."""
+    s, r = span / 2, root / 2
+    return 2 * (chord * s + sweep * s / 3 - (chord + sweep) * (s - r) / 3)
+
+
+FAMILIES = {
+    "trapezoid": ({"span": B, "chord": C, "tip_chord": 0.3}, (C + 0.3) / 2 * B, C),
+    "trapezoid-sweep": ({"span": B, "chord": C, "sweep": 20.0},
+                        (C + C - B / 2 * math.tan(math.radians(20))) / 2 * B, C),
+    "ellipse": ({"span": B, "chord": C}, math.pi / 4 * B * C, C),
+    "delta": ({"span": B, "chord": C}, B * C / 2, C),
+    "lunate": ({"span": B, "chord": C, "tip_sweep": 0.25, "root": 0.2}, _lunate_area(C, 0.25, 0.2, B), C + 0.25),
+    # a straight trailing edge through three points: PCHIP reproduces it, the trapezoid's area
+    "spline": ({"span": B, "trailing_edge": [[0, C], [0.15, C - 0.15 * 0.3 / 0.35], [0.35, 0.3]]},
+               (C + 0.3) / 2 * B, C),
+}
+
+
+@pytest.mark.parametrize("name", FAMILIES)
+def test_each_family_is_a_symmetric_outline_rooted_on_x_0_with_its_area(name):
+    """The outline: the root edge on x = 0 (two points at least, none ahead of it), the -z half the
+    exact mirror of the +z half, the span and the length as given, and the polygon's area against
+    the family's closed form (to the curved edges' polyline error: 32 pieces a half give 2e-3 on
+    the ellipse; the straight ones exactly)."""
+    values, area, length = FAMILIES[name]
+    P = np.array(planforms.outline(name.split("-")[0], values))
+    assert P[:, 0].min() == 0.0 and np.sum(P[:, 0] == 0.0) >= 2
+    assert {(x, -z) for x, z in map(tuple, P)} == set(map(tuple, P))
+    assert np.ptp(P[:, 1]) == pytest.approx(B, rel=1e-12) and P[:, 0].max() == pytest.approx(length, rel=1e-12)
+    curved = name in ("ellipse", "lunate")
+    assert _area(P) == pytest.approx(area, rel=3e-3 if curved else 1e-12)
+
+
+def _case(tmp_path, planform: dict, name="f"):
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump({"extends": str(A4), "name": name, "fin": {"planform": planform,
+                                    "layers": [{"length": 0.6, "angle": 0}, {"length": 0.4, "angle": 90}]}}))
+    return path
+
+
+@pytest.mark.parametrize("planform, key", [
+    ({"family": "oval", "span": B, "chord": C}, "fin.planform.family"),
+    ({"family": "ellipse", "chord": C}, "fin.planform.span"),
+    ({"family": "ellipse", "span": 0.0, "chord": C}, "fin.planform.span"),
+    ({"family": "ellipse", "span": B, "chord": "wide"}, "fin.planform.chord"),
+    ({"family": "ellipse", "span": B, "chord": C, "tip_chord": 0.2}, "fin.planform.tip_chord"),
+    ({"family": "trapezoid", "span": B, "chord": C}, "fin.planform.tip_chord"),
+    ({"family": "trapezoid", "span": B, "chord": C, "tip_chord": -0.1}, "fin.planform.tip_chord"),
+    ({"family": "trapezoid", "span": B, "chord": C, "tip_chord": 0.3, "sweep": 5.0}, "fin.planform.sweep"),
+    ({"family": "trapezoid", "span": B, "chord": C, "sweep": 60.0}, "fin.planform.sweep"),
+    ({"family": "lunate", "span": B, "chord": C, "tip_sweep": -0.1}, "fin.planform.tip_sweep"),
+    ({"family": "lunate", "span": B, "chord": C, "tip_sweep": 0.1, "root": 0.7}, "fin.planform.root"),
+    ({"family": "spline", "span": B, "trailing_edge": [[0.1, C], [0.35, 0.3]]}, "fin.planform.trailing_edge"),
+    ({"family": "spline", "span": B, "trailing_edge": [[0, C], [0.3, 0.3]]}, "fin.planform.trailing_edge"),
+    ({"family": "spline", "span": B, "trailing_edge": [[0, C], [0.2, 0.0], [0.35, 0.3]]}, "fin.planform.trailing_edge"),
+    ({"family": "spline", "span": B, "trailing_edge": "curved"}, "fin.planform.trailing_edge"),
+    ({"chord": C, "span": B}, "fin.planform.chord"),
+])
+def test_a_planform_out_of_range_is_one_line_naming_the_key(tmp_path, planform, key):
+    with pytest.raises(ConfigError) as e:
+        load_case(_case(tmp_path, planform))
+    assert e.value.key == key, str(e.value)
+
+
+def test_outline_and_family_together_are_refused_and_extends_replaces_the_shape(tmp_path):
+    """The shipped case's outline is replaced whole by a family given in a file that extends it
+    (not merged with it); an outline and a family in one mapping are refused, naming the outline;
+    and `fin validate` prints the family's outline in one line, without a traceback."""
+    case = load_case(_case(tmp_path, {"family": "delta", "span": B, "chord": C}))
+    assert case.fin.planform.family == "delta" and len(case.fin.planform.outline) == 3
+    assert case.fin.planform.area == pytest.approx(B * C / 2)
+    bad = tmp_path / "both.yaml"
+    bad.write_text(yaml.safe_dump({"extends": str(_case(tmp_path, {"family": "delta", "span": B, "chord": C})),
+                                   "name": "both", "fin": {"planform": {"family": "delta", "span": B, "chord": C,
+                                                                        "outline": [[0, 0], [1, 0], [1, 1]]}}}))
+    with pytest.raises(ConfigError) as e:
+        load_case(bad)
+    assert e.value.key == "fin.planform.outline"
+    r = fin("validate", _case(tmp_path, {"family": "lunate", "span": B, "chord": 0.4, "tip_sweep": 0.2}, "moon"))
+    assert r.returncode == 0, r.stderr
+    assert "# planform: lunate, 0.6 m long, 0.7 m across" in r.stderr and "Traceback" not in r.stderr
+
+
+def _span_efficiency(outline, alpha=np.radians(2.0), nc=8, ns=32):
+    """C_L^2 / (pi AR C_Di) of the steady lattice, C_Di in the Trefftz plane from the trailing
+    edge's circulation by the test's own Glauert series (as test_swim3d's glide)."""
+    L = Lattice.of(outline, nc, ns)
+    r = s3.steady(L, alpha)
+    P = np.asarray(outline)
+    b, S = float(np.ptp(P[:, 1])), _area(P)
+    z, G = L.rings[-1, :, 1], r["G"][-1]
+    theta = np.arccos(np.clip(-2 * 0.5 * (z[1:] + z[:-1]) / b, -1, 1))
+    n = np.arange(1, 16, 2)                                   # a symmetric loading: odd terms
+    A = np.linalg.lstsq(np.sin(np.outer(theta, n)), G / (2 * b), rcond=None)[0]
+    aspect = b ** 2 / S
+    cdi = np.pi * aspect * np.sum(n * A ** 2)
+    cl = np.pi * aspect * A[0]
+    return cl ** 2 / (np.pi * aspect * cdi)
+
+
+def test_the_elliptic_family_loads_the_span_elliptically():
+    """On the steady lattice at 2 deg (aspect ratio 4.7), the elliptic planform's span loading is
+    near elliptic: a span efficiency of at least 0.99 and at most 1 (Prandtl's 1 is for an
+    elliptic chord on a straight quarter-chord line; this family's straight leading edge sweeps
+    that line back at the tips; measured 0.9915, 0.9935 with 64 strips). The delta's chord falls
+    linearly to its tips and loads them too little: at least 0.05 lower (measured 0.893)."""
+    e = {name: _span_efficiency(planforms.outline(name, v))
+         for name, v in (("ellipse", {"span": 2.8, "chord": C}), ("delta", {"span": 2.8, "chord": 2 * C}))}
+    assert 0.99 <= e["ellipse"] <= 1.0 + 1e-6
+    assert e["delta"] < e["ellipse"] - 0.05
+
+
+def test_a_family_swims_end_to_end_with_no_side_force(tmp_path):
+    """`fin swim` on a trapezoid family (a coarse plate, 4 rings along the chord, 2 cycles): it
+    runs through the command, and the mirrored mesh of the generated outline leaves the side
+    force at round-off against the lift (below 1e-8 of its peak)."""
+    path = _case(tmp_path, {"family": "trapezoid", "span": 0.72, "chord": C, "tip_chord": 0.4}, "trap")
+    text = yaml.safe_load(path.read_text())
+    text.update({"mesh": {"fin_size": 0.05}, "swim": {"panels": 4, "cycles": 2}})
+    path.write_text(yaml.safe_dump(text))
+    r = fin("swim", path, "-o", tmp_path / "trap.h5", "--mesh-dir", tmp_path / "m")
+    assert r.returncode == 0, r.stderr
+    with h5py.File(tmp_path / "trap.h5") as f:
+        lift = np.abs(f["swim/lift"][()]).max()
+        assert np.abs(f["swim/side_force"][()]).max() < 1e-8 * lift
