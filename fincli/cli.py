@@ -180,6 +180,14 @@ def validate(config: Path = typer.Argument(..., help="YAML case file.")):
             typer.echo(f"# planform: {pf.family}, {pf.length:g} m long, {max(zs) - min(zs):g} m across, area "
                        f"{pf.area:.4g} m^2 (aspect ratio {(max(zs) - min(zs)) ** 2 / pf.area:.3g}), an outline of "
                        f"{len(pf.outline)} points", err=True)
+        if pf is not None:
+            from .meshing.planform import ply_map
+
+            zs = [z for _, z in pf.outline]
+            typer.echo(f"# ply map: the plies at each point, x from the root (0) to {pf.length:g} m across, "
+                       f"z from {max(zs):g} down to {min(zs):g} m ('.': off the blade)", err=True)
+            for line in ply_map(case):
+                typer.echo(f"#   {line}", err=True)
 
 
 @app.command()

@@ -92,7 +92,7 @@ DEFAULTS: dict[str, Any] = {
     "output": "results/{name}.h5",
 }
 
-LAYER_KEYS = ("length", "angle", "thickness", "material", "outline")
+LAYER_KEYS = ("length", "angle", "thickness", "material", "outline", "span", "rails")
 PLANFORM_KEYS = ("outline", "family", "sides")
 ORTHO_KEYS = ("E1", "E2", "E3", "G12", "G13", "G23", "nu12", "nu13", "nu23", "density")
 MICRO_KEYS = ("rule", "fiber_fraction", "fiber", "matrix")
@@ -113,6 +113,7 @@ class Ply:
     thickness: float   # m
     material: str
     outline: tuple | None = None   # 3D: the ply's own shape, a polygon of (x, z) [m]
+    pieces: tuple | None = None    # 3D: the polygons it covers within its length (span, rails; `planforms`)
 
 
 @dataclass(frozen=True)
@@ -881,19 +882,54 @@ def _fin_plies(ck: Checker, f: dict, model: str, materials: dict) -> tuple[Planf
         if planform is not None and length > planform.length * (1 + 1e-9):
             ck.fail(join_key(k, "length" if outline is None else "outline"),
                     f"{length} m reaches beyond the planform ({planform.length} m long)")
+        pieces = _ply_pieces(ck, lay, k, model, planform, length, i)
         angle = ck.number(lay.get("angle", 0.0), join_key(k, "angle"), lo=-360, hi=360)
         t = ck.number(lay.get("thickness", e / n), join_key(k, "thickness"), positive=True)
         mat = lay.get("material", fin_mat)
         if not isinstance(mat, str) or mat not in materials:
             ck.fail(join_key(k, "material"), f"unknown material {mat!r} (defined: {', '.join(materials)})")
-        if plies and outline is None and plies[-1].outline is None and length > plies[-1].length:
+        if plies and outline is None and pieces is None and plies[-1].outline is None and plies[-1].pieces is None \
+                and length > plies[-1].length:
             ck.fail(join_key(k, "length"), f"{length} m is longer than the ply below it "
                                         f"({plies[-1].length} m): each ply must lie on the one below")
-        plies.append(Ply(length, angle, t, mat, outline))
+        plies.append(Ply(length, angle, t, mat, outline, pieces))
     if planform is not None and plies[0].outline is None and plies[0].length < planform.length * (1 - 1e-9):
         ck.fail("fin.layers[0].length", f"{plies[0].length} m: the first ply covers the whole planform "
                                         f"({planform.length} m long)")
     return planform, plies
+
+
+def _ply_pieces(ck: Checker, lay: dict, k: str, model: str, planform: Planform | None, length: float,
+                index: int) -> tuple | None:
+    """A layer's `span: [z0, z1]` or `rails: width` (3D): the polygons it covers within its length."""
+    given = [w for w in ("span", "rails") if w in lay]
+    if not given:
+        return None
+    what = given[0]
+    key = join_key(k, what)
+    if model != "3d":
+        ck.fail(key, "only for model: 3d (a 2D ply covers the strip's width)")
+    if len(given) == 2 or "outline" in lay:
+        ck.fail(key, "give one of span, rails and outline")
+    if index == 0:
+        ck.fail(key, "the first ply covers the whole blade: a ply on part of the span lies on it")
+    zs = [z for _, z in planform.outline]
+    full = length >= planform.length * (1 - 1e-9)
+    if what == "span":
+        v = lay["span"]
+        if not isinstance(v, (list, tuple)) or len(v) != 2:
+            ck.fail(key, "expected [z0, z1]: the ply's edges across the span [m], z0 < z1")
+        z0, z1 = (ck.number(x, f"{key}[{j}]") for j, x in enumerate(v))
+        if not z0 < z1:
+            ck.fail(key, f"[{z0:g}, {z1:g}]: z0 must be below z1")
+        if z1 <= min(zs) or z0 >= max(zs):
+            ck.fail(key, f"[{z0:g}, {z1:g}] m lies off the planform (z from {min(zs):g} to {max(zs):g} m)")
+        return planforms.band(length, z0, z1, full)
+    w = ck.number(lay["rails"], key, positive=True)
+    if w >= 0.5 * (max(zs) - min(zs)):
+        ck.fail(key, f"{w:g} m: a rail is narrower than half the span ({0.5 * (max(zs) - min(zs)):g} m); "
+                     "a ply across the whole span needs no rails")
+    return planforms.rails(planform.outline, length, w, full)
 
 
 def _pool(ck: Checker, p: dict, user_pool: dict, model: str) -> Pool:

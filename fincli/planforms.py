@@ -134,3 +134,50 @@ def _mirrored(half: list) -> tuple:
     if pts[-1] == pts[0]:
         pts = pts[:-1]
     return tuple(pts)
+
+
+# -- plies that cover part of the span (`fin.layers[].span`, `fin.layers[].rails`)
+
+MARGIN = 1.0               # [m] how far a piece reaches past the blade where it meets its outline
+
+
+def half_width(outline, x: float) -> tuple[float, float]:
+    """(lowest z, highest z) of the outline polygon on the line at x (its edges met there)."""
+    P = np.asarray(outline, float)
+    Q = np.roll(P, -1, axis=0)
+    zs = []
+    for (x0, z0), (x1, z1) in zip(P, Q):
+        if min(x0, x1) - 1e-12 <= x <= max(x0, x1) + 1e-12:
+            if abs(x1 - x0) < 1e-15:
+                zs += [z0, z1]
+            else:
+                zs.append(z0 + (x - x0) * (z1 - z0) / (x1 - x0))
+    return min(zs), max(zs)
+
+
+def band(length: float, z0: float, z1: float, full: bool) -> tuple:
+    """A ply across z0 < z < z1 from the root to `length` (past the tip when it is `full`
+    length): one polygon, reaching MARGIN ahead of the root so that no edge of it lies on the
+    blade's own."""
+    x1 = length + MARGIN if full else length
+    return (((-MARGIN, z0), (x1, z0), (x1, z1), (-MARGIN, z1)),)
+
+
+def rails(outline, length: float, width: float, full: bool) -> tuple:
+    """A ply on both side edges, `width` wide across the span, from the root to `length`: two
+    polygons, the parts of the blade within `width` of its highest and of its lowest z at each x
+    (their inner edges the outline's sides moved in by width, exact at the outline's corners,
+    between which both are straight), each reaching MARGIN past the blade (past the tip when
+    `full`) so that only the inner edge is new."""
+    P = np.asarray(outline, float)
+    xs = sorted({0.0, length} | {float(x) for x in P[:, 0] if 0.0 < x < length})
+    lo_hi = [half_width(P, x) for x in xs]
+    zlo, zhi = P[:, 1].min() - MARGIN, P[:, 1].max() + MARGIN
+    x_end = length + MARGIN if full else length
+    ends = ([(x_end, lo_hi[-1][1] - width)] if full else [])
+    upper = [(-MARGIN, lo_hi[0][1] - width)] + [(x, h - width) for x, (_, h) in zip(xs, lo_hi)] + ends \
+        + [(x_end, zhi), (-MARGIN, zhi)]
+    ends = ([(x_end, lo_hi[-1][0] + width)] if full else [])
+    lower = [(-MARGIN, lo_hi[0][0] + width)] + [(x, g + width) for x, (g, _) in zip(xs, lo_hi)] + ends \
+        + [(x_end, zlo), (-MARGIN, zlo)]
+    return tuple(tuple(map(tuple, piece)) for piece in (upper, lower[::-1]))

@@ -1,6 +1,9 @@
-"""Planform families (`fin.planform: {family: ...}`): each outline against its closed-form area
-and symmetry, the errors of each key out of range, the shape replaced whole through `extends`,
-the elliptic family's span efficiency on the steady lattice, and a family swum end to end."""
+"""Planform families (`fin.planform: {family: ...}`) and plies on part of the span
+(`fin.layers[].span`, `rails`): each outline against its closed-form area and symmetry, the
+errors of each key out of range, the shape replaced whole through `extends`, the elliptic
+family's span efficiency on the steady lattice, a family swum end to end; the elements under
+rails and a spine against the test's own side edges, the limits of a ply across the whole span
+and of a band given as an outline, and the ply map of `fin validate`."""
 
 from __future__ import annotations
 
@@ -155,3 +158,113 @@ def test_a_family_swims_end_to_end_with_no_side_force(tmp_path):
     with h5py.File(tmp_path / "trap.h5") as f:
         lift = np.abs(f["swim/lift"][()]).max()
         assert np.abs(f["swim/side_force"][()]).max() < 1e-8 * lift
+
+
+# -- plies on part of the span: `fin.layers[].span` and `rails`
+
+RECT = [[0, -0.25], [0, 0.25], [0.8, 0.25], [0.8, -0.25]]
+
+
+def _plies_case(tmp_path, layers, outline=RECT, name="p", **extra):
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump({"extends": str(A4), "name": name,
+                                    "fin": {"planform": {"outline": outline}, "layers": layers},
+                                    "mesh": {"fin_size": 0.025}, **extra}))
+    return load_case(path)
+
+
+def _tip(case):
+    from fincli import static
+    from fincli.runs import prepare
+
+    sys_ = prepare(case, Path(case.source).parent / "m", water=False).system
+    return np.asarray(static.solve(sys_).tip_displacement, float)
+
+
+def _regions(case):
+    """Each element's centroid (ne, 2) and the plies covering it, from the plate's mesh."""
+    from fincli.geometry import build_mesh
+
+    m = build_mesh(case)
+    return m.points[m.quads].mean(axis=1), [m.regions[r] for r in m.region]
+
+
+@pytest.mark.parametrize("outline", [RECT, [[0, -0.12], [0, 0.12], [0.8, 0.36], [0.8, -0.36]]])
+def test_rails_and_a_spine_cover_what_they_say(tmp_path, outline):
+    """On a rectangle and on a planform widening from 0.24 to 0.72 m (straight side edges, half
+    width h(x) = 0.12 + 0.3 x), the elements under a `rails: 0.05` ply are those within 0.05 m of
+    the side edge across the span (|z| > h(x) - 0.05) and short of its length, and those under a
+    `span: [-0.06, 0.06]` ply those within it: element by element, by the centroids, against the
+    test's own h(x); and the mesh of the symmetric plies is mirrored (no side of the centre
+    line differs: the same counts)."""
+    layers = [{"length": 0.8, "angle": 0}, {"length": 0.6, "angle": 0, "rails": 0.05},
+              {"length": 0.5, "angle": 90, "span": [-0.06, 0.06]}]
+    c, plies = _regions(_plies_case(tmp_path, layers, outline))
+    P = np.asarray(outline, float)
+    h = np.interp(c[:, 0], [0, 0.8], [P[1, 1], P[2, 1]])
+    rail = np.array([1 in p for p in plies])
+    spine = np.array([2 in p for p in plies])
+    assert np.array_equal(rail, (np.abs(c[:, 1]) > h - 0.05) & (c[:, 0] < 0.6))
+    assert np.array_equal(spine, (np.abs(c[:, 1]) < 0.06) & (c[:, 0] < 0.5))
+    assert rail.any() and spine.any()
+    assert np.sum(rail & (c[:, 1] > 0)) == np.sum(rail & (c[:, 1] < 0))
+
+
+def test_a_ply_across_the_whole_span_is_the_ply_by_its_length(tmp_path):
+    """Limits: a `span` reaching past both side edges is the plain ply of that length (the static
+    tip deflection to 1e-5: the band's polygon cuts the blade where the plain ply's line does, but
+    gmsh places the nodes a little differently; measured 6.6e-7, against 3 for the ply missing);
+    a band ply equals the same band given as the ply's own outline (the path that existed
+    before; to 1e-9, measured 5e-11); and a spine stiffens the fin (its tip deflects less; the plies 1.5 mm each)."""
+    base = [{"length": 0.8, "angle": 0, "thickness": 1.5e-3}, {"length": 0.6, "angle": 90, "thickness": 1.5e-3}]
+    plain = _tip(_plies_case(tmp_path, base + [{"length": 0.5, "angle": 0, "thickness": 1.5e-3}], name="plain"))
+    wide = _tip(_plies_case(tmp_path, base + [{"length": 0.5, "angle": 0, "thickness": 1.5e-3, "span": [-0.4, 0.4]}], name="wide"))
+    assert wide == pytest.approx(plain, rel=1e-5, abs=1e-12)
+    band = _tip(_plies_case(tmp_path, base + [{"length": 0.5, "angle": 0, "thickness": 1.5e-3, "span": [-0.1, 0.1]}], name="band"))
+    own = _tip(_plies_case(tmp_path, base + [{"outline": [[0, -0.1], [0.5, -0.1], [0.5, 0.1], [0, 0.1]],
+                                              "angle": 0, "thickness": 1.5e-3}], name="own"))
+    assert band == pytest.approx(own, rel=1e-9, abs=1e-12)
+    bare = _tip(_plies_case(tmp_path, base, name="bare"))
+    assert abs(plain[1]) < abs(band[1]) < abs(bare[1])
+
+
+@pytest.mark.parametrize("layer, key", [
+    ({"length": 0.6, "span": [0.1, -0.1]}, "fin.layers[1].span"),
+    ({"length": 0.6, "span": [0.3, 0.4]}, "fin.layers[1].span"),
+    ({"length": 0.6, "span": "centre"}, "fin.layers[1].span"),
+    ({"length": 0.6, "span": [0, "a"]}, "fin.layers[1].span[1]"),
+    ({"length": 0.6, "rails": 0.0}, "fin.layers[1].rails"),
+    ({"length": 0.6, "rails": 0.3}, "fin.layers[1].rails"),
+    ({"length": 0.6, "rails": 0.05, "span": [-0.1, 0.1]}, "fin.layers[1].span"),
+    ({"outline": [[0, -0.1], [0.5, -0.1], [0.5, 0.1]], "rails": 0.05}, "fin.layers[1].rails"),
+])
+def test_a_ply_region_out_of_range_is_one_line_naming_the_key(tmp_path, layer, key):
+    with pytest.raises(ConfigError) as e:
+        _plies_case(tmp_path, [{"length": 0.8}, layer])
+    assert e.value.key == key, str(e.value)
+
+
+def test_the_first_ply_and_a_2d_ply_cover_the_whole_width(tmp_path):
+    with pytest.raises(ConfigError) as e:
+        _plies_case(tmp_path, [{"length": 0.8, "rails": 0.05}])
+    assert e.value.key == "fin.layers[0].rails"
+    path = tmp_path / "strip.yaml"
+    path.write_text(yaml.safe_dump({"extends": str(ROOT / "configs" / "A-3L.yaml"), "name": "strip",
+                                    "fin": {"layers": [{"length": 0.8}, {"length": 0.6, "span": [-0.1, 0.1]}]}}))
+    with pytest.raises(ConfigError) as e:
+        load_case(path)
+    assert e.value.key == "fin.layers[1].span"
+
+
+def test_fin_validate_prints_the_ply_map(tmp_path):
+    """The map's cells count the plies: 3 on the spine near the root, 2 on the side edges under
+    the rails beyond the second ply's end, '.' off a tapered blade's corners."""
+    outline = [[0, -0.12], [0, 0.12], [0.8, 0.36], [0.8, -0.36]]
+    layers = [{"length": 0.8}, {"length": 0.6}, {"length": 0.8, "rails": 0.04}, {"length": 0.3, "span": [-0.05, 0.05]}]
+    case = _plies_case(tmp_path, layers, outline, name="map")
+    r = fin("validate", case.source)
+    assert r.returncode == 0, r.stderr
+    rows = [line[4:].strip() for line in r.stderr.splitlines() if line.startswith("#   ")]
+    mid = rows[len(rows) // 2]
+    assert mid[0] == "3" and mid[-1] == "1"
+    assert rows[0][-1] == "2" and rows[0][0] == "."

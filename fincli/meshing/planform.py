@@ -2,7 +2,9 @@
 
 The planform polygon (x along the fin, z across, in gmsh's x-y plane) is fragmented by the ply
 boundaries: a straight line across the blade at x = length for a ply given by its length, the
-ply's own polygon for one given by its outline. Each resulting surface is a region of one
+ply's own polygon for one given by its outline, and the polygons of one on part of the span
+(`span`, `rails`: `planforms.band`, `planforms.rails`, each reaching past the blade where its
+edge would meet the blade's own). Each resulting surface is a region of one
 laminate (the plies that cover its centre), so that elements never straddle a ply drop.
 Physical groups: `region<i>` (surfaces), `root` (the edge on x = 0), `tip` (the edges at the
 largest x) and `boundary` (the whole outline). Quadrilaterals by Frontal-Delaunay for quads
@@ -53,8 +55,16 @@ class PlateMesh:
 def key_data(case: Case) -> dict:
     f = case.fin
     return {"model": "3d", "planform": [list(pt) for pt in f.planform.outline],
-            "plies": [[p.length] if p.outline is None else [list(pt) for pt in p.outline] for p in f.layers],
+            "plies": [_ply_key(p) for p in f.layers],
             "size": case.mesh.fin_size, "mirrored": mirror_line(case) is not None}
+
+
+def _ply_key(p) -> list:
+    if p.outline is not None:
+        return [list(pt) for pt in p.outline]
+    if p.pieces is not None:                 # a ply on part of the span (a new key: older meshes keep theirs)
+        return [p.length, [[list(pt) for pt in piece] for piece in p.pieces]]
+    return [p.length]
 
 
 def mirror_line(case: Case) -> float | None:
@@ -63,15 +73,20 @@ def mirror_line(case: Case) -> float | None:
     outline = np.asarray(case.fin.planform.outline, float)
     zc = 0.5 * (outline[:, 1].min() + outline[:, 1].max())
     tol = 1e-9 * max(1.0, float(np.ptp(outline, axis=0).max()))
-    polygons = [outline] + [np.asarray(p.outline, float) for p in case.fin.layers if p.outline is not None]
-    return zc if all(_mirrored(P, zc, tol) for P in polygons) else None
+    shapes = [[outline]] + [[np.asarray(p.outline, float)] for p in case.fin.layers if p.outline is not None] \
+        + [[np.asarray(P, float) for P in p.pieces] for p in case.fin.layers if p.pieces is not None]
+    return zc if all(_mirrored(S, zc, tol) for S in shapes) else None
 
 
-def _mirrored(P: np.ndarray, zc: float, tol: float) -> bool:
-    """The polygon's corners (those where it turns) mirrored about z = zc are its corners."""
-    a, b = np.roll(P, 1, axis=0) - P, np.roll(P, -1, axis=0) - P
-    turn = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]) > tol * (np.linalg.norm(a, axis=1) + np.linalg.norm(b, axis=1))
-    C = P[turn]
+def _mirrored(polygons: list, zc: float, tol: float) -> bool:
+    """The polygons' corners (those where they turn) mirrored about z = zc are their corners (a
+    ply's rails: the two edges' pieces, each the other's image)."""
+    corners = []
+    for P in polygons:
+        a, b = np.roll(P, 1, axis=0) - P, np.roll(P, -1, axis=0) - P
+        turn = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]) > tol * (np.linalg.norm(a, axis=1) + np.linalg.norm(b, axis=1))
+        corners.append(P[turn])
+    C = np.vstack(corners)
     M = np.column_stack([C[:, 0], 2 * zc - C[:, 1]])
     return len(C) > 0 and all(np.min(np.abs(C - m).max(axis=1)) < tol for m in M)
 
@@ -90,9 +105,33 @@ def covering(case: Case, pts: np.ndarray) -> list[tuple]:
     """For each point (x, z), the plies that cover it."""
     cover = []
     for p in case.fin.layers:
-        cover.append(pts[:, 0] < p.length if p.outline is None else inside(pts, p.outline))
+        if p.outline is not None:
+            cover.append(inside(pts, p.outline))
+        elif p.pieces is not None:
+            cover.append(np.any([inside(pts, P) for P in p.pieces], axis=0) & (pts[:, 0] < p.length))
+        else:
+            cover.append(pts[:, 0] < p.length)
     cover = np.array(cover)
     return [tuple(int(k) for k in np.flatnonzero(cover[:, i])) for i in range(len(pts))]
+
+
+def ply_map(case: Case, columns: int = 48) -> list[str]:
+    """The plate's plies as text: a grid over the planform, x (root to tip) across the page and z
+    down it, each cell the number of plies covering its centre (`covering`; 10 and more as
+    letters), `.` off the blade. Rows are half as many per metre as columns (a character is
+    about twice as tall as it is wide)."""
+    P = np.asarray(case.fin.planform.outline, float)
+    (x0, z0), (x1, z1) = P.min(axis=0), P.max(axis=0)
+    rows = max(3, int(round(columns * (z1 - z0) / (x1 - x0) / 2)))
+    xs = x0 + (np.arange(columns) + 0.5) * (x1 - x0) / columns
+    zs = z1 - (np.arange(rows) + 0.5) * (z1 - z0) / rows
+    X, Z = np.meshgrid(xs, zs)
+    pts = np.column_stack([X.ravel(), Z.ravel()])
+    on = inside(pts, P)
+    counts = [len(c) for c in covering(case, pts)]
+    digits = "0123456789abcdefghijklmnopqrstuvwxyz"
+    cells = [digits[min(n, len(digits) - 1)] if o else "." for n, o in zip(counts, on)]
+    return ["".join(cells[r * columns:(r + 1) * columns]) for r in range(rows)]
 
 
 def build(gmsh, case: Case, path: Path) -> None:
@@ -118,6 +157,8 @@ def build(gmsh, case: Case, path: Path) -> None:
     for p in case.fin.layers:
         if p.outline is not None:
             tools.append((2, polygon(p.outline)))
+        elif p.pieces is not None:
+            tools += [(2, polygon(P)) for P in p.pieces]
         elif p.length < length * (1 - 1e-12):
             tools.append((1, occ.addLine(occ.addPoint(p.length, zlo, 0), occ.addPoint(p.length, zhi, 0))))
     if tools:
