@@ -7,7 +7,7 @@ SRC    := $(wildcard fincli/*.py fincli/fem/*.py fincli/flow/*.py fincli/meshing
 STAMP  := $(VENV)/.installed
 REPORT := $(wildcard fincli/report/*.py)
 
-.PHONY: setup test study study-3d results bench clean
+.PHONY: setup test study study-3d design results bench clean
 .DELETE_ON_ERROR:
 
 # Two jobs at a time, one a core, unless the command line sets the jobs (make -j1: one at a time).
@@ -102,6 +102,15 @@ $(MAP3D)/designs.csv: configs/studies/A-4L-3d-swim-map.yaml configs/3d/A-4L.yaml
 report-3d/README.md: $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) $(CASES:%=results/3d/large/%-3d.h5) $(CASES:%=results/3d/cruise/%-3d.h5) results/3d/free/A-4L-3d.h5 $(SWIM_STUDIES:%=%/designs.csv) $(MAP3D)/designs.csv $(REPORT) | $(STAMP)
 	$(BIN)/fin report $(CASES:%=results/%.h5) $(CASES:%=results/3d/%-3d.h5) $(CASES:%=results/3d/large/%-3d.h5) $(CASES:%=results/3d/cruise/%-3d.h5) results/3d/free/A-4L-3d.h5 $(SWIM_STUDIES) $(MAP3D) -o report-3d
 
+## Planform and layup designed together (configs/studies/3d-design.yaml): fin optimize on the 3D
+## swim over the planform's span and taper and the plies' length, angle, rails and presence; the
+## Pareto set tabled (studies/3d-design/pareto.csv) and drawn (pareto-fins.png).
+design: studies/3d-design/pareto.csv
+
+studies/3d-design/pareto.csv: configs/studies/3d-design.yaml configs/3d/design.yaml configs/3d/base.yaml $(SRC3D) $(wildcard fincli/study/*.py) | $(STAMP)
+	rm -rf studies/3d-design
+	$(BIN)/fin optimize $< -o studies/3d-design
+
 ## Phase timings of the solvers, the reduced dynamic solver against the full one, a fit, a sweep, the 3D plate and pool, the swim.
 bench: $(STAMP)
 	$(BIN)/python bench/bench.py
@@ -115,6 +124,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/wake.py
 	$(BIN)/python bench/convergence.py
 	$(BIN)/python bench/large.py
+	$(BIN)/python bench/design.py
 
 clean:
 	rm -rf results report report-3d studies meshes/*.msh meshes/*.key meshes/*.npz

@@ -92,7 +92,7 @@ DEFAULTS: dict[str, Any] = {
     "output": "results/{name}.h5",
 }
 
-LAYER_KEYS = ("length", "angle", "thickness", "material", "outline", "span", "rails")
+LAYER_KEYS = ("length", "angle", "thickness", "material", "outline", "span", "rails", "present")
 PLANFORM_KEYS = ("outline", "family", "sides")
 ORTHO_KEYS = ("E1", "E2", "E3", "G12", "G13", "G23", "nu12", "nu13", "nu23", "density")
 MICRO_KEYS = ("rule", "fiber_fraction", "fiber", "matrix")
@@ -867,6 +867,11 @@ def _fin_plies(ck: Checker, f: dict, model: str, materials: dict) -> tuple[Planf
     for i, lay in enumerate(layers):
         k = f"fin.layers[{i}]"
         ck.keys(lay, LAYER_KEYS, k)
+        present = lay.get("present", True)
+        if not isinstance(present, bool):
+            ck.fail(join_key(k, "present"), f"expected true or false, got {_typename(present)}")
+        if not present:                   # left out (a design's choice); the others keep their e / n
+            continue
         outline = None
         if "outline" in lay:
             if model != "3d":
@@ -877,12 +882,14 @@ def _fin_plies(ck: Checker, f: dict, model: str, materials: dict) -> tuple[Planf
             length = max(x for x, _ in outline)
         elif "length" not in lay:
             ck.fail(join_key(k, "length"), "required" + (" (or outline)" if model == "3d" else ""))
+        elif lay["length"] == "full" and planform is not None:
+            length = planform.length              # 3D: to the tip, however long the planform (a design's)
         else:
             length = ck.number(lay["length"], join_key(k, "length"), positive=True)
         if planform is not None and length > planform.length * (1 + 1e-9):
             ck.fail(join_key(k, "length" if outline is None else "outline"),
                     f"{length} m reaches beyond the planform ({planform.length} m long)")
-        pieces = _ply_pieces(ck, lay, k, model, planform, length, i)
+        pieces = _ply_pieces(ck, lay, k, model, planform, length, len(plies))
         angle = ck.number(lay.get("angle", 0.0), join_key(k, "angle"), lo=-360, hi=360)
         t = ck.number(lay.get("thickness", e / n), join_key(k, "thickness"), positive=True)
         mat = lay.get("material", fin_mat)
@@ -893,6 +900,8 @@ def _fin_plies(ck: Checker, f: dict, model: str, materials: dict) -> tuple[Planf
             ck.fail(join_key(k, "length"), f"{length} m is longer than the ply below it "
                                         f"({plies[-1].length} m): each ply must lie on the one below")
         plies.append(Ply(length, angle, t, mat, outline, pieces))
+    if not plies:
+        ck.fail("fin.layers", "every ply is left out (present: false): at least one must be there")
     if planform is not None and plies[0].outline is None and plies[0].length < planform.length * (1 - 1e-9):
         ck.fail("fin.layers[0].length", f"{plies[0].length} m: the first ply covers the whole planform "
                                         f"({planform.length} m long)")

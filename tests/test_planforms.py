@@ -42,6 +42,7 @@ FAMILIES = {
     "trapezoid": ({"span": B, "chord": C, "tip_chord": 0.3}, (C + 0.3) / 2 * B, C),
     "trapezoid-sweep": ({"span": B, "chord": C, "sweep": 20.0},
                         (C + C - B / 2 * math.tan(math.radians(20))) / 2 * B, C),
+    "trapezoid-taper": ({"span": B, "area": 0.315, "taper": 0.5}, 0.315, 0.315 / (0.75 * B)),
     "ellipse": ({"span": B, "chord": C}, math.pi / 4 * B * C, C),
     "delta": ({"span": B, "chord": C}, B * C / 2, C),
     "lunate": ({"span": B, "chord": C, "tip_sweep": 0.25, "root": 0.2}, _lunate_area(C, 0.25, 0.2, B), C + 0.25),
@@ -83,6 +84,8 @@ def _case(tmp_path, planform: dict, name="f"):
     ({"family": "trapezoid", "span": B, "chord": C, "tip_chord": -0.1}, "fin.planform.tip_chord"),
     ({"family": "trapezoid", "span": B, "chord": C, "tip_chord": 0.3, "sweep": 5.0}, "fin.planform.sweep"),
     ({"family": "trapezoid", "span": B, "chord": C, "sweep": 60.0}, "fin.planform.sweep"),
+    ({"family": "trapezoid", "span": B, "sweep": 10.0, "taper": 1.0}, "fin.planform.taper"),
+    ({"family": "trapezoid", "span": B, "area": -0.3, "taper": 0.5}, "fin.planform.area"),
     ({"family": "lunate", "span": B, "chord": C, "tip_sweep": -0.1}, "fin.planform.tip_sweep"),
     ({"family": "lunate", "span": B, "chord": C, "tip_sweep": 0.1, "root": 0.7}, "fin.planform.root"),
     ({"family": "spline", "span": B, "trailing_edge": [[0.1, C], [0.35, 0.3]]}, "fin.planform.trailing_edge"),
@@ -268,3 +271,160 @@ def test_fin_validate_prints_the_ply_map(tmp_path):
     mid = rows[len(rows) // 2]
     assert mid[0] == "3" and mid[-1] == "1"
     assert rows[0][-1] == "2" and rows[0][0] == "."
+
+
+def test_a_ply_left_out_is_not_there_and_the_others_keep_their_thickness(tmp_path):
+    """`present: false` drops the ply: the case has one ply fewer, the others keep e / N of the N
+    listed; every ply left out is an error naming fin.layers; a non-boolean names the key."""
+    layers = [{"length": 0.8}, {"length": 0.6, "present": False}, {"length": 0.5, "span": [-0.1, 0.1]}]
+    case = _plies_case(tmp_path, layers)
+    assert len(case.fin.layers) == 2 and case.fin.layers[1].pieces is not None
+    assert all(p.thickness == pytest.approx(case.fin.height * 3 / 2 / 3) for p in case.fin.layers)
+    with pytest.raises(ConfigError) as e:
+        _plies_case(tmp_path, [{"length": 0.8, "present": False}])
+    assert e.value.key == "fin.layers"
+    with pytest.raises(ConfigError) as e:
+        _plies_case(tmp_path, [{"length": 0.8}, {"length": 0.6, "present": "no"}])
+    assert e.value.key == "fin.layers[1].present"
+
+
+def test_a_plates_mass_is_its_plies_areas_times_rho_t(tmp_path):
+    """The study metric `mass` of a 3D design, from its result file's mesh: on the rectangle
+    (0.8 x 0.5 m) with plies 0.8 and 0.4 long and a spine [-0.1, 0.1] 0.6 long, rho t times
+    0.4 + 0.2 + 0.12 m^2, to round-off; and the planform metrics."""
+    from fincli import results
+    from fincli.runs import prepare
+    from fincli.study.designs import metrics_of
+
+    th = 1e-3
+    layers = [{"length": 0.8, "thickness": th}, {"length": 0.4, "thickness": th},
+              {"length": 0.6, "thickness": th, "span": [-0.1, 0.1]}]
+    case = _plies_case(tmp_path, layers)
+    sys_ = prepare(case, tmp_path / "m", water=False).system
+    path = tmp_path / "r.h5"
+    with results.ResultWriter(path, case) as w:
+        w.mesh(sys_)
+    m = metrics_of(path, case)
+    rho = case.materials[case.fin.layers[0].material].density
+    assert m["mass"] == pytest.approx(rho * th * (0.4 + 0.2 + 0.12), rel=1e-12)
+    assert m["planform_area"] == pytest.approx(0.4) and m["span"] == pytest.approx(0.5)
+    assert m["aspect_ratio"] == pytest.approx(0.625)
+
+
+def test_the_point_finder_without_triangles_agrees_with_the_triangle_finder():
+    """`element._locate_near` (taken where matplotlib's triangle finder refuses a mesh, as it did
+    a design's with two nodes at one point) finds the same quadrilateral and reference point for
+    points inside the shipped plate, and the bilinear map takes them back to the points."""
+    from fincli.geometry import build_mesh
+    from fincli.plate import element as el
+
+    m = build_mesh(load_case(A4))
+    rng = np.random.default_rng(1)
+    pts = np.column_stack([rng.uniform(0.01, 0.79, 500), rng.uniform(-0.11, 0.11, 500)])
+    (q0, xi0), (q1, xi1) = el.locate_in_quads(m, pts), el._locate_near(m, pts)
+    N, _ = el.shape(xi1)
+    assert np.abs(np.einsum("gi,gid->gd", N, m.points[m.quads[q1]]) - pts).max() < 1e-12
+    same = q0 == q1                       # a point on an edge shared by two may go either way
+    assert same.mean() > 0.99 and np.abs(xi0[same] - xi1[same]).max() < 1e-9
+
+
+# -- the design loop against a known optimum: the best untwisted trapezoid
+
+def _lifting_line_e(chord_of, b: float, terms: int = 40) -> float:
+    """Prandtl's lifting line by Glauert's series (odd terms, collocated over the half span):
+    sum A_n sin(n th) (n mu + sin th) = mu alpha sin th, mu = 2 pi c / (4 b); e = 1 / (1 + delta),
+    delta = sum_{n>1} n (A_n / A_1)^2 (independent of alpha for an untwisted wing)."""
+    th = np.linspace(0.0, np.pi / 2, terms + 1)[1:]
+    n = np.arange(1, 2 * terms, 2)
+    mu = chord_of(0.5 * b * np.cos(th)) * 2 * np.pi / (4 * b)
+    A = np.linalg.solve(np.sin(np.outer(th, n)) * (mu[:, None] * n[None] + np.sin(th)[:, None]), mu * np.sin(th))
+    return 1.0 / (1.0 + np.sum(n[1:] * (A[1:] / A[0]) ** 2))
+
+
+def _golden(f, lo: float, hi: float, tol: float = 0.01) -> float:
+    """The maximiser of a unimodal f on [lo, hi] by golden sections."""
+    g = (math.sqrt(5) - 1) / 2
+    a, b = lo, hi
+    c, d = b - g * (b - a), a + g * (b - a)
+    fc, fd = f(c), f(d)
+    while b - a > tol:
+        if fc > fd:
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = f(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = f(d)
+    return 0.5 * (a + b)
+
+
+def test_the_design_loop_finds_the_best_untwisted_trapezoid():
+    """At a fixed span (2 m) and area (0.5 m^2, aspect ratio 8) the induced drag at a fixed lift
+    coefficient is least where the span efficiency is largest: the loop (golden sections over the
+    trapezoid family's taper, each design the steady lattice's Trefftz-plane efficiency) against
+    the test's own lifting line (Glauert's series, the classic answer: a taper of 0.36, e 0.988).
+    The lattice's optimum lies at a taper of 0.48 with e 0.996, within 0.15 of the lifting line's,
+    both at least 0.98; the gap is the theories' (the lifting line has no chordwise extent: on a
+    rectangle of this aspect ratio it gives 0.937 against the lattice's 0.972), and the lattice's
+    curve is flat there, 0.27 % lower at the lifting line's taper (the test: 0.5 %). The spline family, its three
+    half-span chords free at the same area, reaches at least the trapezoid's best."""
+    b, S = 2.0, 0.5
+
+    def trapezoid(lam):
+        return planforms.outline("trapezoid", {"span": b, "area": S, "taper": lam})
+
+    def ll(lam):
+        c0 = 2 * S / (b * (1 + lam))
+        return _lifting_line_e(lambda z: c0 * (1 + (lam - 1) * np.abs(z) / (b / 2)), b)
+
+    lam_ll = _golden(ll, 0.1, 1.0, 1e-3)
+    assert lam_ll == pytest.approx(0.36, abs=0.02) and ll(lam_ll) >= 0.98
+    e_of = {}
+
+    def lattice(lam):
+        e_of[lam] = _span_efficiency(trapezoid(lam), nc=4, ns=32)
+        return e_of[lam]
+
+    lam = _golden(lattice, 0.1, 1.0, 0.02)
+    best = max(e_of.values())
+    assert abs(lam - lam_ll) < 0.15 and best >= 0.98
+    assert _span_efficiency(trapezoid(lam_ll), nc=4, ns=32) > (1 - 5e-3) * best
+
+    def spline(x):
+        mid, tip = np.clip(x, 0.05, 2.0)
+        pts = [[0.0, 1.0], [0.5, mid], [1.0, tip]]
+        P = np.array(planforms.outline("spline", {"span": b, "trailing_edge": pts}))
+        scale = S / _area(P)                                       # the same area: every chord scaled
+        return planforms.outline("spline", {"span": b, "trailing_edge": [[z, x * scale] for z, x in pts]})
+
+    from scipy.optimize import minimize
+
+    lam_c = 2 * S / (b * (1 + lam))
+    start = np.array([1 + (lam - 1) * 0.5, lam])                # the best trapezoid's chords, relative
+    r = minimize(lambda x: -_span_efficiency(spline(x), nc=4, ns=32), start, method="Nelder-Mead",
+                 options={"xatol": 1e-3, "fatol": 1e-5, "maxfev": 40})
+    assert lam_c > 0 and -r.fun >= best - 1e-4
+
+
+def test_fin_optimize_designs_the_planform_and_the_plies_together(tmp_path):
+    """`fin optimize` on the 3D swim (two local workers, 4 trials on a coarse plate) over the
+    trapezoid's taper at a fixed span and area and the rails' width: every trial runs, each
+    design's planform area is the fixed 0.406 m^2 and its mass that of its plies, the Pareto set
+    is tabled, and each Pareto fin is drawn."""
+    base = tmp_path / "design.yaml"
+    base.write_text(yaml.safe_dump({"extends": str(ROOT / "configs" / "3d" / "design.yaml"), "name": "d",
+                                    "mesh": {"fin_size": 0.06}, "swim": {"panels": 4, "cycles": 2}}))
+    study = tmp_path / "study.yaml"
+    study.write_text(yaml.safe_dump({"base": str(base), "analyses": ["swim"], "optimize": {
+        "variables": {"fin.planform.taper": {"from": 0.4, "to": 1.0}, "fin.layers[2].rails": {"from": 0.02, "to": 0.08}},
+        "objectives": {"swim_efficiency": "max", "mass": "min"}, "constraints": ["planform_area <= 0.41"],
+        "trials": 4}}))
+    r = fin("optimize", study, "-o", tmp_path / "out", "--workers", 2)
+    assert r.returncode == 0, r.stderr
+    import pandas as pd
+
+    rows = pd.read_csv(tmp_path / "out" / "designs.csv")
+    assert (rows["status"] == "ok").all() and len(rows) == 4
+    assert np.allclose(rows["planform_area"], 0.406) and (rows["mass"] > 1.0).all()
+    assert (tmp_path / "out" / "pareto.csv").exists() and (tmp_path / "out" / "pareto-fins.png").stat().st_size > 0

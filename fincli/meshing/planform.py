@@ -115,23 +115,29 @@ def covering(case: Case, pts: np.ndarray) -> list[tuple]:
     return [tuple(int(k) for k in np.flatnonzero(cover[:, i])) for i in range(len(pts))]
 
 
-def ply_map(case: Case, columns: int = 48) -> list[str]:
-    """The plate's plies as text: a grid over the planform, x (root to tip) across the page and z
-    down it, each cell the number of plies covering its centre (`covering`; 10 and more as
-    letters), `.` off the blade. Rows are half as many per metre as columns (a character is
-    about twice as tall as it is wide)."""
+def ply_counts(case: Case, columns: int = 48, aspect: float = 2.0):
+    """A grid over the planform: (x (columns,), z (rows,), counts (rows, columns)), each cell the
+    number of plies covering its centre (`covering`), -1 off the blade; z from the top down,
+    rows `aspect` times fewer per metre than columns."""
     P = np.asarray(case.fin.planform.outline, float)
     (x0, z0), (x1, z1) = P.min(axis=0), P.max(axis=0)
-    rows = max(3, int(round(columns * (z1 - z0) / (x1 - x0) / 2)))
+    rows = max(3, int(round(columns * (z1 - z0) / (x1 - x0) / aspect)))
     xs = x0 + (np.arange(columns) + 0.5) * (x1 - x0) / columns
     zs = z1 - (np.arange(rows) + 0.5) * (z1 - z0) / rows
     X, Z = np.meshgrid(xs, zs)
     pts = np.column_stack([X.ravel(), Z.ravel()])
-    on = inside(pts, P)
-    counts = [len(c) for c in covering(case, pts)]
+    counts = np.array([len(c) for c in covering(case, pts)])
+    counts[~inside(pts, P)] = -1
+    return xs, zs, counts.reshape(rows, columns)
+
+
+def ply_map(case: Case, columns: int = 48) -> list[str]:
+    """The plate's plies as text (`ply_counts`): x (root to tip) across the page and z down it,
+    each cell the number of plies (10 and more as letters), `.` off the blade. Rows are half as
+    many per metre as columns (a character is about twice as tall as it is wide)."""
     digits = "0123456789abcdefghijklmnopqrstuvwxyz"
-    cells = [digits[min(n, len(digits) - 1)] if o else "." for n, o in zip(counts, on)]
-    return ["".join(cells[r * columns:(r + 1) * columns]) for r in range(rows)]
+    _, _, counts = ply_counts(case, columns)
+    return ["".join("." if n < 0 else digits[min(n, len(digits) - 1)] for n in row) for row in counts]
 
 
 def build(gmsh, case: Case, path: Path) -> None:

@@ -152,24 +152,55 @@ def locate_in_quads(mesh, xz: np.ndarray):
 
     q = mesh.quads
     halves = np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]])
-    tri = Triangulation(mesh.points[:, 0], mesh.points[:, 1], halves)
-    t = tri.get_trifinder()(xz[:, 0], xz[:, 1])
+    try:
+        tri = Triangulation(mesh.points[:, 0], mesh.points[:, 1], halves)
+        t = tri.get_trifinder()(xz[:, 0], xz[:, 1])
+    except RuntimeError:                        # matplotlib's finder refuses the mesh (two nodes at one point)
+        return _locate_near(mesh, xz)
     miss = t < 0
     if np.any(miss):                            # on the outline, outside by round-off
         c = mesh.points[halves].mean(axis=1)
         t[miss] = np.argmin(np.linalg.norm(c[None] - xz[miss][:, None], axis=2), axis=1)
     quad = t % len(q)
-    X = mesh.points[q[quad]]                    # (g, 4, 2)
+    return quad, _reference(mesh.points[q[quad]], xz)
+
+
+def _locate_near(mesh, xz: np.ndarray, near: int = 32):
+    """`locate_in_quads` without a triangle finder: of the `near` quads whose centres are nearest
+    each point, the one whose reference coordinates of it lie inside (or, on the outline, least
+    outside)."""
+    from scipy.spatial import cKDTree
+
+    q = mesh.quads
+    _, cand = cKDTree(mesh.points[q].mean(axis=1)).query(xz, k=min(near, len(q)))
+    cand = cand.reshape(len(xz), -1)
+    outside = np.empty(cand.shape)
+    xis = np.empty(cand.shape + (2,))
+    for j in range(cand.shape[1]):
+        X = mesh.points[q[cand[:, j]]]
+        xis[:, j] = _reference(X, xz, clip=False)
+        N, _ = shape(xis[:, j])
+        miss = np.linalg.norm(np.einsum("gi,gid->gd", N, X) - xz, axis=1)       # Newton's own check
+        size = np.linalg.norm(X[:, 2] - X[:, 0], axis=1)
+        outside[:, j] = np.where(miss <= 1e-9 * size, np.abs(xis[:, j]).max(axis=1), np.inf)
+    best = np.argmin(outside, axis=1)
+    g = np.arange(len(xz))
+    return cand[g, best], np.clip(xis[g, best], -1.0, 1.0)
+
+
+def _reference(X: np.ndarray, xz: np.ndarray, clip: bool = True) -> np.ndarray:
+    """The reference coordinates xi (g, 2) of the points xz (g, 2) in the quads X (g, 4, 2), by
+    Newton on the bilinear map (clipped to the quad, unless not `clip`)."""
     xi = np.zeros((len(xz), 2))
     for _ in range(20):
         N, dN = shape(xi)                       # per point: N (g, 4), dN (g, 4, 2) at its own xi
         r = xz - np.einsum("gi,gid->gd", N, X)
         Jm = np.einsum("gir,gis->grs", dN, X)   # d x_s / d xi_r
         step = np.linalg.solve(np.swapaxes(Jm, 1, 2), r[..., None])[..., 0]
-        xi = np.clip(xi + step, -1.0, 1.0)
+        xi = np.clip(xi + step, -1.0, 1.0) if clip else np.clip(xi + step, -4.0, 4.0)
         if np.abs(step).max() < 1e-12:
             break
-    return quad, xi
+    return xi
 
 
 def shape_at(mesh, xz: np.ndarray):

@@ -44,7 +44,13 @@ METRICS = {
     "speed": ("m/s", "swim", "fin swim self-propelled: the cruising speed, where the fin's net thrust = the body's drag"),
     "cost_of_transport": ("J/m", "swim", "fin swim self-propelled: the ankle's mean power (the whole fin's) / speed"),
     "distance_per_kick": ("m", "swim", "fin swim self-propelled: speed / kick frequency"),
-    "mass": ("kg/m", None, "fin mass per metre of span"),
+    "lift_coefficient": ("1", "swim", "fin swim glide (kick frequency 0): C_L"),
+    "induced_drag_coefficient": ("1", "swim", "fin swim glide: C_Di in the Trefftz plane"),
+    "span_efficiency": ("1", "swim", "fin swim glide: C_L^2 / (pi AR C_Di)"),
+    "mass": ("kg/m or kg", None, "fin mass: per metre of span (2D); the plate's, over its meshed ply regions (3D)"),
+    "planform_area": ("m^2", None, "3D: the planform's area"),
+    "span": ("m", None, "3D: the planform's width across the stream"),
+    "aspect_ratio": ("1", None, "3D: span^2 / planform area"),
 }
 CONSTRAINT_NAMES = {"fin_length": "m", "kick_frequency": "Hz"}
 
@@ -86,16 +92,41 @@ def design_ids(n: int, start: int = 1) -> list[str]:
 # ----------------------------------------------------------------------------- metrics
 
 def mass(case) -> float:
-    """sum of rho t l over the plies [kg per metre of span]."""
+    """sum of rho t l over the plies [kg per metre of span] (2D)."""
     return float(sum(case.materials[p.material].density * p.thickness * p.length for p in case.fin.layers))
+
+
+def plate_mass(f, case) -> float:
+    """A plate's mass [kg] from a result file's /mesh: each quadrilateral's area (x, z) times the
+    sum of rho t of the plies of its region."""
+    m = f["mesh"]
+    nodes = m["fin_nodes"][()]
+    xz = nodes[:, [0, 2]] if nodes.shape[1] == 3 else nodes
+    P = xz[m["fin_elements"][()]]                                     # (ne, 4, 2)
+    area = 0.5 * np.abs(np.sum(P[:, :, 0] * np.roll(P[:, :, 1], -1, axis=1)
+                               - np.roll(P[:, :, 0], -1, axis=1) * P[:, :, 1], axis=1))
+    plies = case.fin.layers
+    rho_t = np.array([sum(case.materials[plies[int(k) - 1].material].density * plies[int(k) - 1].thickness
+                          for k in str(r).split(",")) for r in m.attrs["regions"]])
+    return float(np.sum(area * rho_t[m["fin_element_region"][()]]))
+
+
+def planform_metrics(case) -> dict:
+    pf = case.fin.planform
+    if pf is None:
+        return {}
+    span = float(np.ptp([z for _, z in pf.outline]))
+    return {"planform_area": pf.area, "span": span, "aspect_ratio": span ** 2 / pf.area}
 
 
 def metrics_of(result_path, case) -> dict:
     """The metrics of a design from its result file (and its case, for the mass)."""
     from ..results import open_result
 
-    out = {"mass": mass(case)}
+    out = {"mass": mass(case), **planform_metrics(case)}
     with open_result(result_path) as f:
+        if "mesh" in f and "fin_element_region" in f["mesh"]:
+            out["mass"] = plate_mass(f, case)
         if "modal" in f:
             m = f["modal"]
             if "vacuum" in m:
@@ -131,6 +162,9 @@ def metrics_of(result_path, case) -> dict:
                 out.update(speed=float(a["speed"]), cost_of_transport=float(a["cost_of_transport"]),
                            distance_per_kick=float(a["distance_per_kick"]))
             out["_regime"] = str(a.get("regime", "propulsion"))
+            if out["_regime"] == "glide":
+                out.update({k: float(a[k]) for k in ("lift_coefficient", "induced_drag_coefficient", "span_efficiency")
+                            if k in a})
     out["flags"] = range_flags(out, case)
     out.pop("_regime", None)
     return out

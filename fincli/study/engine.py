@@ -110,6 +110,7 @@ class Engine:
                         tls_client_key=str(self.tls["key"]), require_encryption=True)
 
     def __enter__(self):
+        import dask
         from dask.distributed import Client, LocalCluster
 
         try:
@@ -117,8 +118,14 @@ class Engine:
                 kw = {"security": self.security()} if self.tls else {}
                 self.client = Client(self.scheduler, timeout="10s", **kw)
             else:
-                self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                            host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR)
+                # the nanny holds BLAS and OpenMP to one thread a worker; numba's compiled sums
+                # (the lattice, the plate) get the cores shared out too, or the workers' threads
+                # outnumber the cores
+                env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {})
+                env["NUMBA_NUM_THREADS"] = max(1, (os.cpu_count() or 1) // max(1, self.workers))
+                with dask.config.set({"distributed.nanny.pre-spawn-environ": env}):
+                    self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                                host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR)
                 self.client = Client(self.cluster)
         except Exception as e:  # noqa: BLE001 -- OSError, TimeoutError, ssl and TLS set-up errors alike
             self.__exit__(None, None, None)

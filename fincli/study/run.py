@@ -14,6 +14,7 @@ import math
 import time
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from .. import files
@@ -264,7 +265,47 @@ def _optimize(study: Study, out: Path, eng, keep: bool, resume: bool, progress, 
                                      + ", ".join(f"{m} {r[m]:.6g}" for m in opt.objectives) + "\n" + text).encode())
     written = [out / "designs.csv", out / "pareto.csv", *best, *table.plots(out, rows, study.keys, study.metrics)]
     written.append(pareto_plot(out, rows, front, opt.objectives, feasible))
+    if study.base.model == "3d" and front:
+        written.append(pareto_fins(out, front, opt.objectives))
     return {"rows": rows, "pareto": front, "written": [w for w in written if w], "time": time.perf_counter() - t0}
+
+
+def pareto_fins(out: Path, front, objectives: dict, most: int = 12) -> Path:
+    """The Pareto designs of a 3D study drawn (at most `most`, by the first objective): each
+    planform's outline with its plies counted over it (`meshing.planform.ply_counts`), titled
+    with the design, its objectives and its tip deflection in the swim."""
+    from ..config import parse_case
+    from ..meshing.planform import ply_counts
+    from ..report.plots import pyplot, save
+
+    first = next(iter(objectives))
+    order = sorted(front, key=lambda r: -r[first] if objectives[first] == "max" else r[first])[:most]
+    plt = pyplot()
+    n = len(order)
+    cols = min(n, 4)
+    nrows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(nrows, cols, figsize=(3.2 * cols, 3.0 * nrows), constrained_layout=True, squeeze=False)
+    image = None
+    for ax, r in zip(axes.ravel(), order):
+        path = out / "cases" / f"{r['id']}.yaml"
+        case = parse_case(path.read_text(), str(path))
+        xs, zs, counts = ply_counts(case, 64, aspect=1.0)
+        shown = np.ma.masked_less(counts, 0)
+        image = ax.pcolormesh(xs, zs, shown, cmap="viridis", vmin=0, vmax=max(len(case.fin.layers), 1), shading="nearest")
+        P = np.asarray(case.fin.planform.outline + (case.fin.planform.outline[0],))
+        ax.plot(P[:, 0], P[:, 1], "k-", lw=1)
+        ax.set_aspect("equal")
+        tip = r.get("swim_tip_peak", math.nan)
+        ax.set_title(f"{r['id']}\n" + "\n".join(f"{m} {r[m]:.4g}" for m in objectives)
+                     + f"\ntip {tip * 1e3:.0f} mm, {case.fin.planform.area:.3g} m^2", fontsize=7)
+        ax.tick_params(labelsize=6)
+    for ax in axes.ravel()[n:]:
+        ax.axis("off")
+    if image is not None:
+        fig.colorbar(image, ax=axes, shrink=0.6, label="plies")
+    fig.supxlabel("x from the root [m]", fontsize=8)
+    fig.supylabel("z across [m]", fontsize=8)
+    return save(fig, out / "pareto-fins.png")
 
 
 def pareto_plot(out: Path, rows, front, objectives: dict, feasible) -> Path | None:

@@ -88,8 +88,8 @@ class Study:
 
     @property
     def metrics(self) -> tuple:
-        """The metrics the analyses give (mass always)."""
-        out = ["mass"]
+        """The metrics the analyses give (mass always; a plate's planform area, span and aspect ratio)."""
+        out = ["mass"] + (["planform_area", "span", "aspect_ratio"] if self.base.model == "3d" else [])
         if "modal" in self.analyses:
             out += ["f1_vacuum", "f1_water"] + (["f1_water_mesh_change"] if self.base.mesh_check.enabled else [])
         if "dynamic" in self.analyses:
@@ -98,6 +98,8 @@ class Study:
             out += ["swim_thrust", "swim_net_thrust", "swim_power", "swim_efficiency", "strouhal", "swim_tip_peak"]
             if self.self_propelled:
                 out += ["speed", "cost_of_transport", "distance_per_kick"]
+            if (self.base.swim.kinematics or self.base.dynamic.kinematics).frequency == 0:
+                out += ["lift_coefficient", "induced_drag_coefficient", "span_efficiency"]
         return tuple(out)
 
 
