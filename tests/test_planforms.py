@@ -16,7 +16,7 @@ import pytest
 import yaml
 
 from fincli import planforms
-from fincli.config import ConfigError, load_case
+from fincli.config import ConfigError, load_case, with_values
 from fincli.flow import stream3d as s3
 from fincli.flow.lattice import Lattice
 
@@ -407,24 +407,26 @@ def test_the_design_loop_finds_the_best_untwisted_trapezoid():
     assert lam_c > 0 and -r.fun >= best - 1e-4
 
 
-def test_fin_optimize_designs_the_planform_and_the_plies_together(tmp_path):
-    """`fin optimize` on the 3D swim (two local workers, 4 trials on a coarse plate) over the
-    trapezoid's taper at a fixed span and area and the rails' width: every trial runs, each
-    design's planform area is the fixed 0.406 m^2 and its mass that of its plies, the Pareto set
-    is tabled, and each Pareto fin is drawn."""
-    base = tmp_path / "design.yaml"
-    base.write_text(yaml.safe_dump({"extends": str(ROOT / "configs" / "3d" / "design.yaml"), "name": "d",
-                                    "mesh": {"fin_size": 0.06}, "swim": {"panels": 4, "cycles": 2}}))
-    study = tmp_path / "study.yaml"
-    study.write_text(yaml.safe_dump({"base": str(base), "analyses": ["swim"], "optimize": {
-        "variables": {"fin.planform.taper": {"from": 0.4, "to": 1.0}, "fin.layers[2].rails": {"from": 0.02, "to": 0.08}},
-        "objectives": {"swim_efficiency": "max", "mass": "min"}, "constraints": ["planform_area <= 0.41"],
-        "trials": 4}}))
-    r = fin("optimize", study, "-o", tmp_path / "out", "--workers", 2)
-    assert r.returncode == 0, r.stderr
-    import pandas as pd
+def test_a_3d_study_has_the_planform_columns_and_draws_its_pareto_fins(tmp_path):
+    """A study on a 3D base (configs/3d/design.yaml) has the planform's area, span and aspect
+    ratio among its metrics (columns and constraints), and `pareto_fins` draws each Pareto
+    design from its case (the run itself: bench/design.py and `make design`, on Dask)."""
+    from fincli.study.run import pareto_fins
+    from fincli.study.spec import load_study
 
-    rows = pd.read_csv(tmp_path / "out" / "designs.csv")
-    assert (rows["status"] == "ok").all() and len(rows) == 4
-    assert np.allclose(rows["planform_area"], 0.406) and (rows["mass"] > 1.0).all()
-    assert (tmp_path / "out" / "pareto.csv").exists() and (tmp_path / "out" / "pareto-fins.png").stat().st_size > 0
+    study = tmp_path / "study.yaml"
+    study.write_text(yaml.safe_dump({"base": str(ROOT / "configs" / "3d" / "design.yaml"), "analyses": ["swim"],
+                                     "optimize": {"variables": {"fin.planform.taper": {"from": 0.4, "to": 1.0}},
+                                                  "objectives": {"swim_efficiency": "max"},
+                                                  "constraints": ["planform_area <= 0.41", "aspect_ratio >= 1"],
+                                                  "trials": 2}}))
+    st = load_study(study)
+    assert {"planform_area", "span", "aspect_ratio", "mass"} <= set(st.metrics)
+    (tmp_path / "out" / "cases").mkdir(parents=True)
+    front = []
+    for i, taper in enumerate((0.4, 0.9)):
+        case = with_values(st.base, {"fin.planform.taper": taper, "name": f"t{i}"})
+        (tmp_path / "out" / "cases" / f"t{i}.yaml").write_text(case.resolved_yaml())
+        front.append({"id": f"t{i}", "swim_efficiency": 0.7 - 0.01 * i, "swim_tip_peak": 0.1})
+    path = pareto_fins(tmp_path / "out", front, {"swim_efficiency": "max"})
+    assert path.exists() and path.stat().st_size > 10_000

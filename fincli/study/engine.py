@@ -122,7 +122,8 @@ class Engine:
                 # (the lattice, the plate) get the cores shared out too, or the workers' threads
                 # outnumber the cores
                 env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {})
-                env["NUMBA_NUM_THREADS"] = max(1, (os.cpu_count() or 1) // max(1, self.workers))
+                share = max(1, (os.cpu_count() or 1) // max(1, self.workers))
+                env["NUMBA_NUM_THREADS"] = min(share, int(os.environ.get("NUMBA_NUM_THREADS", share)))
                 with dask.config.set({"distributed.nanny.pre-spawn-environ": env}):
                     self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                                 host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR)

@@ -265,7 +265,7 @@ def _optimize(study: Study, out: Path, eng, keep: bool, resume: bool, progress, 
                                      + ", ".join(f"{m} {r[m]:.6g}" for m in opt.objectives) + "\n" + text).encode())
     written = [out / "designs.csv", out / "pareto.csv", *best, *table.plots(out, rows, study.keys, study.metrics)]
     written.append(pareto_plot(out, rows, front, opt.objectives, feasible))
-    if study.base.model == "3d" and front:
+    if study.base.fin.planform is not None and front:             # a plate's: its fins drawn
         written.append(pareto_fins(out, front, opt.objectives))
     return {"rows": rows, "pareto": front, "written": [w for w in written if w], "time": time.perf_counter() - t0}
 

@@ -89,7 +89,7 @@ class Study:
     @property
     def metrics(self) -> tuple:
         """The metrics the analyses give (mass always; a plate's planform area, span and aspect ratio)."""
-        out = ["mass"] + (["planform_area", "span", "aspect_ratio"] if self.base.model == "3d" else [])
+        out = ["mass"] + (["planform_area", "span", "aspect_ratio"] if self.base.fin.planform is not None else [])
         if "modal" in self.analyses:
             out += ["f1_vacuum", "f1_water"] + (["f1_water_mesh_change"] if self.base.mesh_check.enabled else [])
         if "dynamic" in self.analyses:
