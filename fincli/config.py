@@ -19,7 +19,6 @@ import numpy as np
 import yaml
 
 from . import planforms
-
 from .materials import RULES, Orthotropic, is_positive_definite
 
 
