@@ -285,13 +285,14 @@ def pareto_fins(out: Path, front, objectives: dict, most: int = 12) -> Path:
     cols = min(n, 4)
     nrows = (n + cols - 1) // cols
     fig, axes = plt.subplots(nrows, cols, figsize=(3.2 * cols, 3.0 * nrows), constrained_layout=True, squeeze=False)
+    cases = [parse_case((out / "cases" / f"{r['id']}.yaml").read_text(), str(out / "cases" / f"{r['id']}.yaml"))
+             for r in order]
+    most_plies = max(max(len(c.fin.layers) for c in cases), 1)           # one colour scale for all
     image = None
-    for ax, r in zip(axes.ravel(), order):
-        path = out / "cases" / f"{r['id']}.yaml"
-        case = parse_case(path.read_text(), str(path))
+    for ax, r, case in zip(axes.ravel(), order, cases):
         xs, zs, counts = ply_counts(case, 64, aspect=1.0)
         shown = np.ma.masked_less(counts, 0)
-        image = ax.pcolormesh(xs, zs, shown, cmap="viridis", vmin=0, vmax=max(len(case.fin.layers), 1), shading="nearest")
+        image = ax.pcolormesh(xs, zs, shown, cmap="viridis", vmin=0, vmax=most_plies, shading="nearest")
         P = np.asarray(case.fin.planform.outline + (case.fin.planform.outline[0],))
         ax.plot(P[:, 0], P[:, 1], "k-", lw=1)
         ax.set_aspect("equal")
