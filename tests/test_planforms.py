@@ -149,12 +149,12 @@ def test_the_elliptic_family_loads_the_span_elliptically():
 
 
 def test_a_family_swims_end_to_end_with_no_side_force(tmp_path):
-    """`fin swim` on a trapezoid family (a coarse plate, 4 rings along the chord, 2 cycles): it
+    """`fin swim` on a trapezoid family (a coarse plate, 4 rings along the chord, a cycle of 48 steps): it
     runs through the command, and the mirrored mesh of the generated outline leaves the side
     force at round-off against the lift (below 1e-8 of its peak)."""
     path = _case(tmp_path, {"family": "trapezoid", "span": 0.72, "chord": C, "tip_chord": 0.4}, "trap")
     text = yaml.safe_load(path.read_text())
-    text.update({"mesh": {"fin_size": 0.05}, "swim": {"panels": 4, "cycles": 2}})
+    text.update({"mesh": {"fin_size": 0.05}, "swim": {"panels": 4, "cycles": 1, "steps_per_cycle": 48}})
     path.write_text(yaml.safe_dump(text))
     r = fin("swim", path, "-o", tmp_path / "trap.h5", "--mesh-dir", tmp_path / "m")
     assert r.returncode == 0, r.stderr
