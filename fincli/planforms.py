@@ -26,6 +26,7 @@ clamped. s = span / 2 is the half span; curved edges are polylines of CURVE_SEGM
   overshoot its points: the chord stays positive between them.
 
 `outline(family, values, key)` builds it; a value out of its range is a PlanformError naming the key.
+`band` and `rails` are the polygons of a ply on part of the span (`fin.layers[].span`, `rails`).
 """
 
 from __future__ import annotations
@@ -164,20 +165,6 @@ def _mirrored(half: list) -> tuple:
 # -- plies that cover part of the span (`fin.layers[].span`, `fin.layers[].rails`)
 
 MARGIN = 1.0               # [m] how far a piece reaches past the blade where it meets its outline
-
-
-def half_width(outline, x: float) -> tuple[float, float]:
-    """(lowest z, highest z) of the outline polygon on the line at x (its edges met there)."""
-    P = np.asarray(outline, float)
-    Q = np.roll(P, -1, axis=0)
-    zs = []
-    for (x0, z0), (x1, z1) in zip(P, Q):
-        if min(x0, x1) - 1e-12 <= x <= max(x0, x1) + 1e-12:
-            if abs(x1 - x0) < 1e-15:
-                zs += [z0, z1]
-            else:
-                zs.append(z0 + (x - x0) * (z1 - z0) / (x1 - x0))
-    return min(zs), max(zs)
 
 
 def band(length: float, z0: float, z1: float, full: bool) -> tuple:
