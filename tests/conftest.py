@@ -82,33 +82,3 @@ def disk_added_mass(tmp_path_factory):
         return pref.rigid_added_mass(prepare(pref.disk_case(**kw), where).system)
     return mass
 
-
-# The suite's longest tests (`--durations` in CI's log, 2026-12-22), started first: the two
-# workers then share the rest as they free up, instead of one of them ending the run alone on a
-# long test collected late (longest-first scheduling). A test missing from the list runs where
-# it was collected; a name that no longer exists is ignored.
-FIRST = (
-    "test_swim3d.py::test_the_report_swims_2d_and_3d_side_by_side_with_a_map",
-    "test_study.py::test_interrupted_sweep_resumes_with_only_the_rest",
-    "test_study.py::test_grid_on_a_local_cluster_equals_single_runs",
-    "test_swim.py::test_convergence_in_steps_and_panels",
-    "test_study.py::test_a_real_scheduler_survives_a_killed_worker",
-    "test_fit.py::test_noisy_synthetic_recovery_and_the_standard_errors",
-    "test_pool3d.py::test_3d_report_sets_2d_and_3d_side_by_side",
-    "test_tls.py::test_sweep_through_a_tls_scheduler_matches_the_local_cluster",
-    "test_study.py::test_optimize_finds_a_known_optimum",
-    "test_mesh_check.py::test_mesh_check_changes_shrink_as_the_mesh_is_refined",
-    "test_swim.py::test_the_elastic_energy_of_a_cycle_balances",
-    "test_swim3d.py::test_the_free_wake_settles_in_steps_and_in_its_core",
-    "test_study.py::test_swim_sweep_against_single_runs",
-    "test_swim.py::test_sudden_start_against_wagner_and_the_steady_slope",
-    "test_large.py::test_plate_under_a_dead_tip_force_against_the_elastica",
-)
-
-
-def pytest_collection_modifyitems(config, items):
-    def rank(item):
-        name = f"{item.path.name}::{item.originalname}"
-        return FIRST.index(name) if name in FIRST else len(FIRST)
-
-    items.sort(key=rank)                     # stable: the rest keep their order
