@@ -908,7 +908,7 @@ def _fin_plies(ck: Checker, f: dict, model: str, materials: dict) -> tuple[Planf
 
 
 def _ply_pieces(ck: Checker, lay: dict, k: str, model: str, planform: Planform | None, length: float,
-                index: int) -> tuple | None:
+                below: int) -> tuple | None:
     """A layer's `span: [z0, z1]` or `rails: width` (3D): the polygons it covers within its length."""
     given = [w for w in ("span", "rails") if w in lay]
     if not given:
@@ -919,7 +919,7 @@ def _ply_pieces(ck: Checker, lay: dict, k: str, model: str, planform: Planform |
         ck.fail(key, "only for model: 3d (a 2D ply covers the strip's width)")
     if len(given) == 2 or "outline" in lay:
         ck.fail(key, "give one of span, rails and outline")
-    if index == 0:
+    if below == 0:
         ck.fail(key, "the first ply covers the whole blade: a ply on part of the span lies on it")
     zs = [z for _, z in planform.outline]
     full = length >= planform.length * (1 - 1e-9)

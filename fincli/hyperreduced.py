@@ -94,10 +94,14 @@ class ReducedNonlinear:
         """The sample's element displacements (k, nd) at q."""
         return np.append(self._Vu @ q, 0.0)[self._local]
 
+    def _summed(self, a: np.ndarray) -> np.ndarray:
+        """V_u^T (S a): the sample's weighted element rows a (k nd, ...) summed onto the basis."""
+        return self._Vu.T @ (self._S @ a)
+
     def force(self, q: np.ndarray) -> np.ndarray:
         """f_r(q) (m,)."""
         fe, _ = self._on(self._at(q), False)
-        return self._Vu.T @ (self._S @ fe.ravel())
+        return self._summed(fe.ravel())
 
     def relax(self, q: np.ndarray, iterations: int = 3, tangent: np.ndarray | None = None) -> np.ndarray:
         """q with its modal-derivative coordinates (the fin's shortening, quadratic in its bending)
@@ -113,23 +117,16 @@ class ReducedNonlinear:
         Kt = (self.tangent(q)[1] if tangent is None else tangent)[k:, k:]
         last = np.inf
         for _ in range(iterations):
-            dq = np.linalg.solve(Kt, -self.force(q)[k:])
+            f = self.force(q)[k:]
+            dq = np.linalg.solve(Kt, -f)
             size = np.linalg.norm(dq)
             if tangent is not None and size > 0.5 * last:           # not contracting: the tangent here
                 tangent, Kt = None, self.tangent(q)[1][k:, k:]
-                dq = np.linalg.solve(Kt, -self.force(q)[k:])
+                dq = np.linalg.solve(Kt, -f)
                 size = np.linalg.norm(dq)
             q[k:] += dq
             last = size
             if size <= 1e-3 * (np.linalg.norm(q[k:]) + 1e-300):
-                break
-        return q
-        q = q.copy()
-        Kt = self.tangent(q)[1][k:, k:]
-        for _ in range(iterations):
-            dq = np.linalg.solve(Kt, -self.force(q)[k:])
-            q[k:] += dq
-            if np.linalg.norm(dq) <= 1e-3 * (np.linalg.norm(q[k:]) + 1e-300):
                 break
         return q
 
@@ -137,7 +134,7 @@ class ReducedNonlinear:
         """(f_r(q), df_r/dq (m, m))."""
         fe, Kt = self._on(self._at(q), True)
         k, nd, m = self.Ve.shape
-        return self._Vu.T @ (self._S @ fe.ravel()), self._Vu.T @ (self._S @ np.matmul(Kt, self.Ve).reshape(k * nd, m))
+        return self._summed(fe.ravel()), self._summed(np.matmul(Kt, self.Ve).reshape(k * nd, m))
 
 
 def holds(change: float, last: float) -> bool:

@@ -235,8 +235,7 @@ def _side(P: np.ndarray, x: float, upper: bool) -> bool:
     """Is the outline's highest (lowest) edge at x a side, not a trailing edge (outward normal
     within 45 deg of +x)?"""
     (x0, z0), (x1, z1) = _chain_edge(P, x, upper)
-    dx, dz = x1 - x0, z1 - z0
-    nx, nz = (-dz, dx) if (dx > 0) == upper else (dz, -dx)      # the normal pointing away from the blade
+    nx, nz = z0 - z1, x1 - x0                                    # a normal; turned to point away from the blade
     if (nz < 0) == upper:
         nx, nz = -nx, -nz
     return not nx >= abs(nz)
