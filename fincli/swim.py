@@ -510,8 +510,8 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
                 reach = float(np.max(np.abs(o["tip"])))
                 if not reach <= DIVERGED * c:
                     raise SwimError(f"the swim diverged in cycle {cycle} at t = {o['time']:.3g} s: the tip deflected by "
-                                    f"{reach:.3g} m, more than the fin's length (a kick far beyond this linear model's "
-                                    "range, or the fin meeting its own wake); a gentler kick, a higher speed or more "
+                                    f"{reach:.3g} m, more than the fin's length (a kick far beyond this "
+                                    f"{'' if case.fin.deflection == 'large' else 'linear '}model's range, or the fin meeting its own wake); a gentler kick, a higher speed or more "
                                     "swim.steps_per_cycle")
                 if i in shots:
                     frames.append(fl.frame())

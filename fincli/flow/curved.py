@@ -48,7 +48,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import lu_factor, lu_solve
 
+from ..hyperreduced import holds
 from .sheet import Sheet, induced
 from .stream2d import Pose, bdf
 from .wake import Wake, panel_velocity
@@ -305,15 +307,21 @@ class CurvedStream:
         m, K = st.size, sh.n_terms
         x[:m] = st.rom.relax(x[:m], RELAX)
         res, A, dp = self._residual(x, ctx)
+        lu = lu_factor(A)
+        last = np.inf
         for it in range(1, MAX_ITERATIONS + 1):
-            dx = np.linalg.solve(A, -res)
+            dx = lu_solve(lu, -res)
             x = x + dx
             q, a = x[:m], x[m:m + K]
             change = max(np.linalg.norm(dx[:m]) / (np.linalg.norm(q) + np.linalg.norm(self.q[-1]) + 1e-300),
                          np.linalg.norm(dx[m:m + K]) / (np.linalg.norm(a) + 1e-300),
                          abs(dx[-1]) / (abs(x[-1]) + np.abs(self.wake.strength).max(initial=0.0) + 1e-300))
             done = change <= TOLERANCE or it == MAX_ITERATIONS
-            res, A, dp = self._residual(x, ctx, jacobian=not done)        # the last one's loads only
+            keep = holds(change, last)              # contracting fast: the Jacobian and its factors kept
+            res, A, dp = self._residual(x, ctx, jacobian=not (done or keep))   # the last one's loads only
+            if A is not None:
+                lu = lu_factor(A)
+            last = change
             if done:
                 break
         self.iterations.append(it)

@@ -32,6 +32,7 @@ force.
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg import lu_factor, lu_solve
 
 from . import lattice as lat
 from ..hyperreduced import holds
@@ -216,14 +217,18 @@ class DeformedStream3D(Stream3D):
         m = self.m
         res, A, out = self._residual(x, ctx)
         self.held = out["Kt"]
+        lu = lu_factor(A)
         last = np.inf
         for it in range(1, MAX_ITERATIONS + 1):
-            dx = np.linalg.solve(A, -res)
+            dx = lu_solve(lu, -res)
             x = x + dx
             change = max(np.linalg.norm(dx[:m]) / (np.linalg.norm(x[:m]) + np.linalg.norm(self.q[-1]) + 1e-300),
                          np.linalg.norm(dx[m:]) / (np.linalg.norm(x[m:]) + 1e-300))
             done = change <= TOLERANCE or it == MAX_ITERATIONS
-            res, A, out = self._residual(x, ctx, jacobian=not done, held=out["Kt"] if holds(change, last) else None)
+            keep = holds(change, last)              # contracting fast: the whole Jacobian and its factors kept
+            res, J, out = self._residual(x, ctx, jacobian=not (done or keep), held=out["Kt"] if keep else None)
+            if J is not None:
+                lu = lu_factor(J)
             last = change
             if done:
                 break
