@@ -213,7 +213,13 @@ def fit_weights(G: np.ndarray, tol: float = FIT_TOLERANCE, batch: int = BATCH):
     non-negative least squares of ECSW (Chapman, Avery, Collins & Farhat 2017), the elements
     whose columns best meet the residual added `batch` at a time and the weights of the sample
     refitted by NNLS (Lawson & Hanson), the elements it gives no weight dropped. Returns
-    (elements, weights, the relative residual)."""
+    (elements, weights, the relative residual).
+
+    With more rows than elements, G is first replaced by R of G = Q R: the residual's norm, the
+    columns' norms and their scores against it are the same with R (b = G 1 lies in G's range),
+    and each NNLS works on fewer rows (a plate: 1426 -> 1200, its fit 3.0 -> 2.3 s)."""
+    if G.shape[0] > G.shape[1]:
+        G = np.linalg.qr(G.astype(np.float64), mode="r").astype(G.dtype)
     b = G.sum(axis=1, dtype=np.float64)
     nb = float(np.linalg.norm(b))
     if nb == 0.0:
