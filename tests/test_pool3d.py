@@ -161,6 +161,43 @@ def coarse_a4(tmp_path_factory):
     return prepare(case, tmp_path_factory.mktemp("a4")).system
 
 
+def test_a_symmetric_pool_is_meshed_as_its_mirror_image(coarse_a4, tmp_path):
+    """The shipped A-4L's planform is its own mirror image about the middle of its span, and so
+    is its pool (`meshing.box.halved`): the water's mesh is one half and its image about
+    z = W / 2, every point's, tetrahedron's and plate triangle's image in it, the front face the
+    back's image, every tetrahedron of positive volume; in a 1 s `fin dynamic` in water the side
+    force, roll and yaw are round-off (measured 1e-11 of the lift's peak on the shipped mesh;
+    the whole box meshed, as before, gave 5e-6); a planform with one corner moved is meshed
+    whole."""
+    from scipy.spatial import cKDTree
+
+    from fincli import reduced
+    from fincli.geometry import get_mesh
+    from fincli.meshing.box import halved
+
+    case = coarse_a4.case
+    W = case.pool.width
+    assert halved(case)
+    pm, _ = get_mesh(case, tmp_path, part="pool")
+    P = pm.points
+    d, image = cKDTree(P).query(P * [1, 1, -1] + [0, 0, W])
+    assert d.max() < 1e-12 * W
+    assert np.array_equal(np.sort(np.sort(image[pm.tets], axis=1), axis=0), np.sort(np.sort(pm.tets, axis=1), axis=0))
+    for a, b in (("plate", "plate"), ("front", "back"), ("top", "top")):
+        A = pm.plate if a == "plate" else pm.faces[a]
+        B = pm.plate if b == "plate" else pm.faces[b]
+        assert {tuple(sorted(t)) for t in image[A]} == {tuple(sorted(t)) for t in B}, a
+    p = P[pm.tets]
+    assert np.all(np.einsum("ij,ij->i", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), p[:, 3] - p[:, 0]) > 0)
+    out = reduced.run(coarse_a4, duration=1.0)[0]
+    peak = np.abs(out["lift"]).max()
+    for q in ("side_force", "roll_moment", "yaw_moment"):
+        assert np.abs(out[q]).max() < 1e-9 * peak, q
+    skew = [list(x) for x in case.fin.planform.outline]
+    skew[2][1] += 0.02
+    assert not halved(with_values(case, {"fin.planform": {"outline": skew}}))
+
+
 def test_coupled_water_matches_incompressible_added_mass(coarse_a4):
     """The fin's first four wet modes with water of c0 = 1450 m/s and with c0 -> infinity (the
     added mass C H^-1 C^T) within 0.1 %: at 1 Hz the pool is far below its own modes."""
@@ -202,15 +239,17 @@ def test_reduced_3d_dynamics_against_every_dof(coarse_a4):
     """The coarse A-4L plate's 0.5 s run on the reduced model against the full coupled system
     stepped on every dof (`dynamic.run`, which takes the plate's outputs from the model as the
     reduced solver does: the linear rows, the second-order thrust, side force and yaw, the
-    displaced water's share): every series within 1e-4 of its peak (measured: 1.4e-5 at most,
-    the side force, roll and yaw being the mesh's asymmetry that both solvers compute alike)."""
+    displaced water's share): every series within 1e-4 of its peak (measured: 1.4e-5 at most;
+    the side force, roll and yaw, round-off on the mirrored meshes, against the lift's and the
+    moment's peaks)."""
     from fincli import dynamic as dyn
     from fincli import reduced
 
     red = reduced.run(coarse_a4, duration=0.5)[0]
     full = dyn.run(coarse_a4, duration=0.5)[0]
+    scale = {"side_force": "lift", "roll_moment": "moment", "yaw_moment": "moment"}
     for q in ("thrust", "lift", "moment", "side_force", "roll_moment", "yaw_moment", "tip_displacement"):
-        assert np.abs(red[q] - full[q]).max() < 1e-4 * np.abs(full[q]).max(), q
+        assert np.abs(red[q] - full[q]).max() < 1e-4 * np.abs(full[scale.get(q, q)]).max(), q
 
 
 def test_amg_and_lu_water_solves_agree(disk_added_mass):
@@ -239,11 +278,13 @@ def test_shipped_3d_config_smoke_runs(tmp_path, config):
         assert d.attrs["error_estimate"] < d.attrs["tolerance"]
         assert d["lift"].attrs["units"] == "N" and d["moment"].attrs["units"] == "N m"
         assert len(d["lift"]) == 51 and np.all(np.isfinite(d["lift"][()]))
-        # A planform and a stack symmetric about the fin's axis: side force and roll are the
-        # mesh's asymmetry only (on this 50 mm mesh up to 1.6e-4 of the lift and 1.1e-3 of the
-        # moment; 2e-6 of the lift on the shipped 20 mm mesh).
-        assert np.abs(d["side_force"][()]).max() < 1e-3 * np.abs(d["lift"][()]).max()
-        assert np.abs(d["roll_moment"][()]).max() < 1e-2 * np.abs(d["moment"][()]).max()
+        # A planform and a stack symmetric about the fin's axis, the plate's and the pool's
+        # meshes mirrored: side force and roll are round-off, the solves' (measured on this 50 mm
+        # mesh: side force 3e-12 to 5e-10 of the lift, roll 3e-11 to 2.4e-9 of the moment, B-5L
+        # the largest; the full solve on every dof gives B-5L's 4e-11 and 4.4e-9). Before the
+        # pool was mirrored, the mesh's asymmetry: 1.6e-4 of the lift and 1.1e-3 of the moment.
+        assert np.abs(d["side_force"][()]).max() < 1e-9 * np.abs(d["lift"][()]).max()
+        assert np.abs(d["roll_moment"][()]).max() < 1e-8 * np.abs(d["moment"][()]).max()
     r = fin("swim", config, "-o", out, "--cycles", 1, "--steps-per-cycle", 16, *coarse)
     assert r.returncode == 0 and "efficiency" in r.stdout and "lattice of" in r.stdout, r.stderr
     with h5py.File(out) as f:

@@ -8,6 +8,13 @@ plate's element size at it, growing with the distance d from the plate as fin_si
 far_slope d up to far_size, and finer at the plate's free edges (mesh.edge_refine,
 edge_slope). Physical groups: `water` (volume), `plate`, `outline`,
 and the six faces.
+
+A planform that is its own mirror image about the middle of its span (`halved`: every shipped
+one) lies in a pool that is too (the plate is centred in z): the half z >= W/2 is meshed, with
+its face on that plane as the group `mirror`, and the mesh read back is that half and its
+image, joined on the plane, as the plate's own mesh is (`meshing.planform`). A symmetric fin
+in a symmetric kick then has no side force, roll or yaw but round-off (a tetrahedral mesh of
+the whole box, not mirrored, gave 5e-6 of the lift).
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ from ..config import SIDES_3D as FACES
 from ..config import Case
 from .cache import Recipe
 from .gmshio import compact, group_cells, physical_groups, sizes_from_fields_only, sorted_nodes, write_msh
+from .planform import _mirrored
 
 
 def _perimeter(case: Case) -> float:
@@ -56,13 +64,24 @@ def placement(case: Case) -> tuple[float, float, float]:
     return case.fin.root[0], case.fin.root[1] + case.fin.height / 2, z_c
 
 
+def halved(case: Case) -> bool:
+    """Is the planform's outline its own mirror image about the middle of its span (so that the
+    pool, the plate centred across it, is one too)?"""
+    outline = np.asarray(case.fin.planform.outline, float)
+    zc = 0.5 * (outline[:, 1].min() + outline[:, 1].max())
+    return _mirrored([outline], zc, 1e-9 * max(1.0, float(np.ptp(outline, axis=0).max())))
+
+
 def key_data(case: Case) -> dict:
     p = case.pool
     ms = case.mesh
-    return {"edge": [ms.edge_refine, ms.edge_slope], "pool": [p.length, p.depth, p.width],
-            "placement": list(placement(case)),
-            "planform": [list(pt) for pt in case.fin.planform.outline],
-            "sizes": [case.mesh.fin_size, case.mesh.far_size, case.mesh.far_slope]}
+    key = {"edge": [ms.edge_refine, ms.edge_slope], "pool": [p.length, p.depth, p.width],
+           "placement": list(placement(case)),
+           "planform": [list(pt) for pt in case.fin.planform.outline],
+           "sizes": [case.mesh.fin_size, case.mesh.far_size, case.mesh.far_slope]}
+    if halved(case):
+        key["mirrored"] = True
+    return key
 
 
 def build(gmsh, case: Case, path: Path) -> None:
@@ -70,22 +89,37 @@ def build(gmsh, case: Case, path: Path) -> None:
     occ = gmsh.model.occ
     L, H, W = case.pool.length, case.pool.depth, case.pool.width
     xr, yp, zc = placement(case)
-    box = occ.addBox(0, 0, 0, L, H, W)
+    half = halved(case)
+    zm = W / 2 if half else 0.0
+    box = occ.addBox(0, 0, zm, L, H, W - zm)
     pts = [occ.addPoint(xr + x, yp, zc + z) for x, z in case.fin.planform.outline]
     lines = [occ.addLine(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
     plate = occ.addPlaneSurface([occ.addCurveLoop(lines)])
+    if half:                                      # the plate's half in the box's
+        cut = occ.addBox(-1.0, -1.0, zm, L + 2.0, H + 2.0, W)
+        (_, plate), = occ.intersect([(2, plate)], [(3, cut)])[0]
     _, out = occ.fragment([(3, box)], [(2, plate)])
     occ.synchronize()
     vols = [t for d, t in gmsh.model.getEntities(3)]
     plates = [t for d, t in out[1] if d == 2]
     gmsh.model.addPhysicalGroup(3, vols, name="water")
     gmsh.model.addPhysicalGroup(2, plates, name="plate")
-    outline = {abs(t) for _, t in gmsh.model.getBoundary([(2, t) for t in plates], combined=True, oriented=False)}
-    gmsh.model.addPhysicalGroup(1, sorted(outline), name="outline")
     tol = 1e-6 * max(L, H, W)
+
+    def on_mirror(dim, t):
+        _, _, za, _, _, zb = gmsh.model.getBoundingBox(dim, t)
+        return half and za > zm - tol and zb < zm + tol
+
+    outline = {abs(t) for _, t in gmsh.model.getBoundary([(2, t) for t in plates], combined=True, oriented=False)}
+    outline = {t for t in outline if not on_mirror(1, t)}      # the half plate's cut is inside the whole
+    gmsh.model.addPhysicalGroup(1, sorted(outline), name="outline")
     faces = {s: [] for s in FACES}
+    mirror = []
     for _, t in gmsh.model.getEntities(2):
         if t in plates:
+            continue
+        if on_mirror(2, t):
+            mirror.append(t)
             continue
         x0, y0, z0, x1, y1, z1 = gmsh.model.getBoundingBox(2, t)
         for side, ok in (("bottom", y1 < tol), ("top", y0 > H - tol), ("left", x1 < tol), ("right", x0 > L - tol),
@@ -93,7 +127,10 @@ def build(gmsh, case: Case, path: Path) -> None:
             if ok:
                 faces[side].append(t)
     for s in FACES:
-        gmsh.model.addPhysicalGroup(2, faces[s], name=s)
+        if faces[s] or not half:
+            gmsh.model.addPhysicalGroup(2, faces[s], name=s)
+    if mirror:
+        gmsh.model.addPhysicalGroup(2, mirror, name="mirror")
     ms = case.mesh
     fld = gmsh.model.mesh.field
 
@@ -158,9 +195,12 @@ def read(gmsh, path) -> PoolMesh:
         return group_cells(gmsh, groups, name, etype, tags, path)
 
     tets = cells("water", 4)
-    faces = {s: cells(s, 2) for s in FACES}
+    faces = {s: cells(s, 2) if s in groups else np.zeros((0, 3), np.int64) for s in FACES}   # a half: no front
     plate = cells("plate", 2)
     outline = cells("outline", 1)
+    if "mirror" in groups:
+        points, tets, faces, plate, outline = _with_mirror_image(points, tets, faces, plate, outline,
+                                                                 cells("mirror", 2))
     points, tets, rest = compact(points, tets, {**faces, "plate": plate, "outline": outline})
     plate, outline = rest.pop("plate"), rest.pop("outline")
     p = points[tets]
@@ -168,6 +208,26 @@ def read(gmsh, path) -> PoolMesh:
     flip = vol6 < 0
     tets[flip] = tets[flip][:, [0, 2, 1, 3]]
     return PoolMesh(points, tets, rest, plate, outline)
+
+
+def _with_mirror_image(points, tets, faces, plate, outline, mirror):
+    """The half box's mesh and its image about the plane of its `mirror` triangles (z = const),
+    joined there: the image's points after the half's, those on the plane shared; the image of
+    the back face (z = W) is the front face (z = 0)."""
+    on = np.unique(mirror)
+    zc = float(np.mean(points[on, 2]))                          # (gmsh puts them all on it exactly)
+    points = points.copy()
+    points[on, 2] = zc
+    image = np.arange(len(points))
+    off = np.setdiff1d(np.arange(len(points)), on)
+    image[off] = len(points) + np.arange(len(off))
+    mirrored = points[off].copy()
+    mirrored[:, 2] = 2 * zc - mirrored[:, 2]
+    points = np.vstack([points, mirrored])
+    other = {"front": "back", "back": "front"}
+    faces = {s: np.vstack([f, image[faces[other.get(s, s)]][:, ::-1]]) for s, f in faces.items()}
+    return (points, np.vstack([tets, image[tets]]), faces, np.vstack([plate, image[plate][:, ::-1]]),
+            np.vstack([outline, image[outline][:, ::-1]]))
 
 
 RECIPE = Recipe("pool", 3, key_data, build, read)
