@@ -69,6 +69,31 @@ def test_no_module_imports_one_that_imports_it_back():
     assert not cycles, cycles
 
 
+def test_every_import_in_the_package_resolves():
+    """Every `from X import n` in fincli, inside functions too (which importing the modules does
+    not run), names a module that exists and a name it has: the report's split into a package
+    left two `from .config` where `..config` was meant, found only when `make study` reached them."""
+    import importlib
+
+    mods = _modules()
+    bad = []
+    for m, p in mods.items():
+        package = m if p.name == "__init__.py" else m.rsplit(".", 1)[0]
+        for node in ast.walk(ast.parse(p.read_text())):
+            if not isinstance(node, ast.ImportFrom) or not (node.level or (node.module or "").startswith("fincli")):
+                continue
+            name = importlib.util.resolve_name("." * node.level + (node.module or ""), package) if node.level \
+                else node.module
+            try:
+                mod = importlib.import_module(name)
+            except ImportError as e:
+                bad.append(f"{m}: line {node.lineno}: {e}")
+                continue
+            bad += [f"{m}: line {node.lineno}: {name} has no {a.name}" for a in node.names
+                    if not hasattr(mod, a.name) and f"{name}.{a.name}" not in mods]
+    assert not bad, bad
+
+
 def test_no_module_uses_another_modules_private_names():
     """What one module takes from another is public (no leading underscore): imported by name,
     or reached through an imported module."""

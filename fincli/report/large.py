@@ -88,7 +88,7 @@ def figure_shapes(small: ResultCase, large: ResultCase, out: Path) -> str:
 
 def _pivot(cfg: dict) -> tuple:
     """The ankle in the fin frame of a resolved config (its `fin.pivot`, or the root's middle)."""
-    from .config import build_case
+    from ..config import build_case
 
     case = build_case(cfg, "<report>", default_name=str(cfg.get("name", "case")))
     return case.fin.pivot

@@ -135,7 +135,7 @@ def animation_swim(c: ResultCase, out: Path, name: str | None = None) -> str:
 def _reference_area(cfg: dict) -> float:
     """C_T's area of a case file's fin: the 3D planform's, or the 2D strip's chord (per metre)."""
     if cfg.get("model") == "3d":
-        from .config import Planform
+        from ..config import Planform
 
         return Planform(tuple(tuple(map(float, p)) for p in cfg["fin"]["planform"]["outline"])).area
     return float(cfg["fin"]["layers"][0]["length"])
