@@ -426,3 +426,30 @@ def test_plate_swims_as_small_at_a_tenth_of_the_kick_and_balances_at_the_seed_ki
     _, a = swim_of(plate_a4_large, "large", 1.0)
     assert a["energy_residual"] < 1e-3
     assert a["structure_error_estimate"] < 0.05
+
+
+def test_plate_start_up_that_left_newtons_reach_is_backtracked(tmp_path):
+    """The shipped 3D B-2L (the softest layup's tip, 90 deg plies only) with large deflection at
+    its 128 steps a cycle: the seventh step's first Newton iterate, from a fast start-up and a
+    near-singular Jacobian, raised the residual 260 times and the swim diverged there (the tip at
+    1.9e5 m in the step after); each far step that raises the residual is now halved
+    (`curved3d.DeformedStream3D._backtrack`). Every step converges, and the tip after 8 steps
+    is within 1 % of the swim at 256 steps a cycle at the same time (measured: 0.1 %; at 16
+    steps, 0.25 % from 256 and 0.08 % from 512)."""
+    from fincli import swim
+    from fincli.config import load_case
+    from fincli.dynamic import Motion
+    from fincli.flow import curved3d
+    from fincli.runs import prepare
+
+    case = load_case(ROOT / "configs" / "3d" / "B-2L.yaml", {"fin": {"deflection": "large"}})
+    s = prepare(case, tmp_path, water=False).system
+    kin = swim.kick(case)
+    tips = []
+    for spc, n in ((128, 8), (256, 16)):
+        fl = swim.flow_of(case)(s, case, case.swim.speed, 1.0 / (kin.frequency * spc), Motion.of(kin), case.swim.basis)
+        for _ in range(n):
+            fl.stream.step()
+        assert max(fl.stream.iterations) < curved3d.MAX_ITERATIONS
+        tips.append(fl.structure.tip @ fl.stream.q[-1])
+    assert np.abs(tips[0] - tips[1]).max() < 1e-2 * np.abs(tips[1]).max(), tips

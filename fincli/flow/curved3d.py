@@ -35,13 +35,14 @@ import numpy as np
 from scipy.linalg import lu_factor, lu_solve
 
 from . import lattice as lat
-from ..hyperreduced import holds
+from ..hyperreduced import HOLD, holds
 from .curved import extrapolate
 from .stream2d import bdf
 from .stream3d import Stream3D
 
 TOLERANCE = 1e-6
 MAX_ITERATIONS = 30
+BACKTRACKS = 12           # a far Newton step that raises the residual is halved at most this many times
 
 
 class DeformedStream3D(Stream3D):
@@ -221,12 +222,15 @@ class DeformedStream3D(Stream3D):
         last = np.inf
         for it in range(1, MAX_ITERATIONS + 1):
             dx = lu_solve(lu, -res)
-            x = x + dx
-            change = max(np.linalg.norm(dx[:m]) / (np.linalg.norm(x[:m]) + np.linalg.norm(self.q[-1]) + 1e-300),
-                         np.linalg.norm(dx[m:]) / (np.linalg.norm(x[m:]) + 1e-300))
+            change = self._change(x, dx)
             done = change <= TOLERANCE or it == MAX_ITERATIONS
             keep = holds(change, last)              # contracting fast: the whole Jacobian and its factors kept
-            res, J, out = self._residual(x, ctx, jacobian=not (done or keep), held=out["Kt"] if keep else None)
+            trial = self._residual(x + dx, ctx, jacobian=not (done or keep), held=out["Kt"] if keep else None)
+            if change > HOLD and np.linalg.norm(trial[0]) > np.linalg.norm(res):
+                dx, trial = self._backtrack(x, dx, res, ctx)
+                change, done = self._change(x, dx), it == MAX_ITERATIONS
+            x = x + dx
+            res, J, out = trial
             if J is not None:
                 lu = lu_factor(J)
             last = change
@@ -246,6 +250,26 @@ class DeformedStream3D(Stream3D):
         self._merge()
         self.n += 1
         return loads
+
+    def _change(self, x: np.ndarray, dx: np.ndarray) -> float:
+        """A Newton iteration's relative change: of the plate's coordinates and of the circulations."""
+        m = self.m
+        return max(np.linalg.norm(dx[:m]) / (np.linalg.norm(x[:m] + dx[:m]) + np.linalg.norm(self.q[-1]) + 1e-300),
+                   np.linalg.norm(dx[m:]) / (np.linalg.norm(x[m:] + dx[m:]) + 1e-300))
+
+    def _backtrack(self, x: np.ndarray, dx: np.ndarray, res: np.ndarray, ctx: dict):
+        """A far Newton step that raised the residual, halved until it lowers it (at most
+        BACKTRACKS times): Newton's direction lowers |res| for any weighting of its rows, and a
+        step's first iterate far from the state (a fast start-up, the tangent near singular
+        there) otherwise leaves for where the fin's tangent is indefinite. Returns the step taken
+        and the residual, the Jacobian (fresh) and the outputs there."""
+        norm = np.linalg.norm(res)
+        for _ in range(BACKTRACKS):
+            dx = 0.5 * dx
+            trial = self._residual(x + dx, ctx, jacobian=False)
+            if np.linalg.norm(trial[0]) < norm:
+                break
+        return dx, self._residual(x + dx, ctx)
 
     def _loads3(self, ctx, q, qd, G, out) -> dict:
         st, L, rho = self.structure, self.lattice, self.rho
