@@ -441,6 +441,7 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
     """The fin swimming at a speed: thrust, power and efficiency of the kick, with the wake it sheds."""
     with guard():
         from .dynamic import SMALL_DEFLECTION, large_deflection_warning
+        from .hyperreduced import ERROR_WARNING
         from .models import of
         from .runs import run_swim
 
@@ -474,10 +475,10 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                                          case.fin.length, SMALL_DEFLECTION, remedy=True)
             if w:
                 _warn(w)
-        elif r["attrs"]["structure_error_estimate"] > STRUCTURE_ERROR:
+        elif r["attrs"]["structure_error_estimate"] > ERROR_WARNING:
             _warn(f"the reduced fin's tip is {100 * r['attrs']['structure_error_estimate']:.2g} % of its peak from the "
-                  "full plies' (one Newton step of the full model from a state of the last cycle): above "
-                  f"{100 * STRUCTURE_ERROR:g} %")
+                  "full plies' (the full model solved under the reduced one's load at the last cycle's largest bend): "
+                  f"above {100 * ERROR_WARNING:g} %: the large-deflection results are outside the reduced fin's range")
         a = r["attrs"]
         if a["wake_through_fin"]:
             _warn("the wake passes through the fin (a shed vortex came within 2 % of a chord of it): the fin "
@@ -493,7 +494,6 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
 
 
 SWIM_INCIDENCE = 20.0          # degrees: beyond it the swim warns that attached flow is unlikely
-STRUCTURE_ERROR = 0.01         # fin swim --deflection large warns when its reduced fin's error estimate is above this
 
 
 def format_swim_summary(name: str, a: dict, units: dict) -> str:

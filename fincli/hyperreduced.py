@@ -52,6 +52,7 @@ AMPLITUDES = (0.25, 0.5)  # training tip deflections of each Ritz vector, in fin
 MIXTURES = 3               # ... and random mixtures of them
 HOLD = 1e-2                # a Newton iteration of a step that moved the state by less than this ...
 CONTRACTION = 0.25         # ... and by less than this times the one before keeps the fin's tangent
+ERROR_WARNING = 0.01       # a check (`check`) above this: the reduced fin is outside its range (fin swim warns, the report marks it)
 
 
 @dataclass

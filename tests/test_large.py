@@ -298,7 +298,9 @@ def test_the_reduced_plies_follow_the_full_ones_in_a_large_static_bend(seed_a3_l
 def test_swim_command_with_large_deflection(tmp_path):
     """`fin swim --deflection large` says so, prints its Newton iterations and its reduced fin's
     check, and keeps them in /swim; with small, a tip beyond 10 % of the length names
-    --deflection large; fin dynamic refuses large in one line."""
+    --deflection large; fin report sets the two side by side with the check (the report's
+    large-deflection part had no test, and failed on an import); fin dynamic refuses large in
+    one line."""
     cfg = ROOT / "configs" / "A-2L.yaml"
     opts = ["--fin-size", 1.45e-3, "--far-size", 0.4, "--mesh-dir", tmp_path, "--cycles", 2, "--steps-per-cycle", 64]
     r = fin("swim", cfg, "-o", tmp_path / "s.h5", *opts)
@@ -312,6 +314,14 @@ def test_swim_command_with_large_deflection(tmp_path):
         a = f["swim"].attrs
         assert a["deflection"] == "large" and 0 < a["structure_error_estimate"] < 0.05
         assert a["newton_iterations"] >= 1
+        err = float(a["structure_error_estimate"])
+    # the report sets the two side by side, the check marked and named when above its range
+    r = fin("report", tmp_path / "s.h5", tmp_path / "l.h5", "-o", tmp_path / "rep")
+    assert r.returncode == 0, r.stderr
+    text = (tmp_path / "rep" / "README.md").read_text()
+    row = next(line for line in text.splitlines() if line.startswith("| A-2L |") and "%" in line and line.count("|") == 16)
+    assert row.rstrip(" |").endswith(f"{100 * err:.2g} %" + (" !" if err > 0.01 else ""))
+    assert ("Outside the reduced fin's range" in text) == (err > 0.01)
     r = fin("dynamic", cfg, "-o", tmp_path / "d.h5", "--deflection", "large", "--mesh-dir", tmp_path)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "fin swim" in r.stderr
 

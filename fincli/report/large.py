@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ..hyperreduced import ERROR_WARNING
 from ..results import open_result
 from .cases import ResultCase, rank_key
 from .plots import pyplot, save
@@ -25,6 +26,11 @@ def moved(a: float, b: float) -> str:
     """How far b moved from a, in per cent ("-" where either is not a number or a is 0)."""
     return f"{100 * (b / a - 1):+.1f} %" if np.isfinite(a) and np.isfinite(b) and a else "-"
 
+
+
+def _checked(err: float) -> str:
+    """The check's error in per cent, marked ! above the reduced fin's range."""
+    return f"{100 * err:.2g} %" + (" !" if err > ERROR_WARNING else "")
 
 
 def small_and_large(small: list[ResultCase], large: list[ResultCase], out: Path) -> list[str]:
@@ -48,9 +54,15 @@ def small_and_large(small: list[ResultCase], large: list[ResultCase], out: Path)
                      f"| {a['net_thrust']:.3g} | {b['net_thrust']:.3g} | {moved(a['net_thrust'], b['net_thrust'])} | "
                      f"{a['mean_power']:.3g} | {b['mean_power']:.3g} | {moved(a['mean_power'], b['mean_power'])} | "
                      f"{1e3 * a['tip_peak']:.0f} | {1e3 * b['tip_peak']:.0f} | {rs[c.name]} | {rl[d.name]} | "
-                     f"{100 * b.get('structure_error_estimate', np.nan):.2g} % |")
+                     f"{_checked(b.get('structure_error_estimate', np.nan))} |")
     lines += ["", "large's check: the reduced fin's tip against the full model's under the same loads at the last "
-              "cycle's largest bend.", ""]
+              "cycle's largest bend."]
+    outside = [d.name for _, d in pairs if d.swim["attrs"].get("structure_error_estimate", 0.0) > ERROR_WARNING]
+    if outside:
+        lines += ["", f"**Outside the reduced fin's range** (check above {100 * ERROR_WARNING:g} %, marked !): "
+                  f"{', '.join(outside)}. Their large-deflection numbers are not a model of the full plies, and "
+                  "their rank among the large ones is not to be read."]
+    lines += [""]
     c, d = max(pairs, key=lambda p: p[1].swim["attrs"]["tip_peak"])
     lines += [f"The shapes of {c.name}, the layup that bends most, over its last cycle:", "",
               f"![{c.name} small and large]({figure_shapes(c, d, out)})", ""]
