@@ -16,6 +16,16 @@ from fincli.strip.system import assemble
 SEED_LENGTHS = [0.8, 0.6, 0.5, 0.4, 0.3]
 
 
+def interruptible_child() -> None:
+    """A child process's SIGINT back at its default before it starts (Popen's preexec_fn), so
+    that its Python raises KeyboardInterrupt: a shell that runs the suite in the background
+    starts it with SIGINT ignored, the children inherit that, and Python then installs no
+    handler of its own (the Ctrl-C tests would see a command run on)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def fin(*args, cwd=None, timeout=600):
     """The `fin` command as a user runs it, in a process of its own."""
     return subprocess.run([sys.executable, "-m", "fincli", *map(str, args)], capture_output=True, text=True,

@@ -19,6 +19,8 @@ from hypothesis import strategies as st
 from fincli.config import ConfigError, build_case
 from fincli.results import ResultError, ResultWriter, open_result
 
+from conftest import interruptible_child
+
 ROOT = Path(__file__).resolve().parents[1]
 
 VALID = yaml.safe_load("""
@@ -162,7 +164,7 @@ def test_interrupted_dynamic_keeps_the_earlier_result(tmp_path, sig, code):
     assert r.returncode == 0, r.stderr
     before = digest(out)
     proc = subprocess.Popen(args + ["dynamic", str(cfg), "-o", str(out), "--mesh-dir", str(tmp_path / "m")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, preexec_fn=interruptible_child)
     # Wait until it is stepping, then signal it.
     t0 = time.time()
     line = ""
@@ -246,7 +248,8 @@ def test_ctrl_c_stops_a_long_factorisation():
     within a fraction of a second (`ordering.interruptible`: SuperLU factorises in a worker
     thread), not when the factorisation returns, and the command's exit (`cli.finish`) is the
     code it was given, the factorisation still running in its thread."""
-    proc = subprocess.Popen([sys.executable, "-c", FACTORISE], stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([sys.executable, "-c", FACTORISE], stdout=subprocess.PIPE, text=True,
+                            preexec_fn=interruptible_child)
     assert proc.stdout.readline().strip() == "factorising"
     time.sleep(1.0)
     sent = time.perf_counter()

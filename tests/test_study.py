@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from conftest import fin
+from conftest import fin, interruptible_child
 
 BASE = """name: sw
 fin:
@@ -192,7 +192,7 @@ def test_interrupted_sweep_resumes_with_only_the_rest(study_dir):
     (study_dir / "s.yaml").write_text("base: slow.yaml\nvary:\n  fin.layers[1].length: {from: 0.2, to: 0.5, num: 4}\n")
     out = study_dir / "out"
     p = subprocess.Popen([sys.executable, "-m", "fincli", "sweep", study_dir / "s.yaml", "-o", out, "--workers", "1"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=interruptible_child)
     wait_for(lambda: rows_done(out) >= 1)
     p.send_signal(signal.SIGINT)
     _, stderr = p.communicate(timeout=120)

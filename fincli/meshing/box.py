@@ -28,7 +28,7 @@ from ..config import SIDES_3D as FACES
 from ..config import Case
 from .cache import Recipe
 from .gmshio import compact, group_cells, physical_groups, sizes_from_fields_only, sorted_nodes, write_msh
-from .planform import _mirrored
+from .planform import mirrored
 
 
 def _perimeter(case: Case) -> float:
@@ -69,7 +69,7 @@ def halved(case: Case) -> bool:
     pool, the plate centred across it, is one too)?"""
     outline = np.asarray(case.fin.planform.outline, float)
     zc = 0.5 * (outline[:, 1].min() + outline[:, 1].max())
-    return _mirrored([outline], zc, 1e-9 * max(1.0, float(np.ptp(outline, axis=0).max())))
+    return mirrored([outline], zc, 1e-9 * max(1.0, float(np.ptp(outline, axis=0).max())))
 
 
 def key_data(case: Case) -> dict:

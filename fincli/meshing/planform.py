@@ -75,10 +75,10 @@ def mirror_line(case: Case) -> float | None:
     tol = 1e-9 * max(1.0, float(np.ptp(outline, axis=0).max()))
     shapes = [[outline]] + [[np.asarray(p.outline, float)] for p in case.fin.layers if p.outline is not None] \
         + [[np.asarray(P, float) for P in p.pieces] for p in case.fin.layers if p.pieces is not None]
-    return zc if all(_mirrored(S, zc, tol) for S in shapes) else None
+    return zc if all(mirrored(S, zc, tol) for S in shapes) else None
 
 
-def _mirrored(polygons: list, zc: float, tol: float) -> bool:
+def mirrored(polygons: list, zc: float, tol: float) -> bool:
     """The polygons' corners (those where they turn) mirrored about z = zc are their corners (a
     ply's rails: the two edges' pieces, each the other's image)."""
     corners = []
