@@ -27,7 +27,7 @@ import numpy as np
 from ..config import SIDES_3D as FACES
 from ..config import Case
 from .cache import Recipe
-from .gmshio import compact, group_cells, physical_groups, sizes_from_fields_only, sorted_nodes, write_msh
+from .gmshio import compact, group_cells, physical_groups, sizes_from_fields_only, sorted_nodes, with_image, write_msh
 from .planform import mirrored
 
 
@@ -214,16 +214,7 @@ def _with_mirror_image(points, tets, faces, plate, outline, mirror):
     """The half box's mesh and its image about the plane of its `mirror` triangles (z = const),
     joined there: the image's points after the half's, those on the plane shared; the image of
     the back face (z = W) is the front face (z = 0)."""
-    on = np.unique(mirror)
-    zc = float(np.mean(points[on, 2]))                          # (gmsh puts them all on it exactly)
-    points = points.copy()
-    points[on, 2] = zc
-    image = np.arange(len(points))
-    off = np.setdiff1d(np.arange(len(points)), on)
-    image[off] = len(points) + np.arange(len(off))
-    mirrored = points[off].copy()
-    mirrored[:, 2] = 2 * zc - mirrored[:, 2]
-    points = np.vstack([points, mirrored])
+    points, image = with_image(points, mirror, 2)
     other = {"front": "back", "back": "front"}
     faces = {s: np.vstack([f, image[faces[other.get(s, s)]][:, ::-1]]) for s, f in faces.items()}
     return (points, np.vstack([tets, image[tets]]), faces, np.vstack([plate, image[plate][:, ::-1]]),

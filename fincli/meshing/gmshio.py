@@ -117,3 +117,20 @@ def compact(points: np.ndarray, cells: np.ndarray, edges: dict) -> tuple[np.ndar
     remap = -np.ones(len(points), np.int64)
     remap[used] = np.arange(len(used))
     return points[used], remap[cells], {k: remap[v] for k, v in edges.items()}
+
+
+def with_image(points: np.ndarray, plane: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray]:
+    """A half mesh's points and their mirror images about the plane coordinate[axis] = const on
+    which the points `plane` lie (gmsh puts them all on it exactly; their mean is taken): the
+    images after the half's points, those on the plane shared. Returns (points, image), image[i]
+    the index of point i's image."""
+    on = np.unique(plane)
+    c = float(np.mean(points[on, axis]))
+    points = points.copy()
+    points[on, axis] = c
+    image = np.arange(len(points))
+    off = np.setdiff1d(np.arange(len(points)), on)
+    image[off] = len(points) + np.arange(len(off))
+    mirrored = points[off].copy()
+    mirrored[:, axis] = 2 * c - mirrored[:, axis]
+    return np.vstack([points, mirrored]), image

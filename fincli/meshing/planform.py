@@ -27,7 +27,7 @@ import numpy as np
 
 from ..config import Case
 from .cache import Recipe
-from .gmshio import compact, group_cells, physical_groups, sizes_from_fields_only, sorted_nodes, write_msh
+from .gmshio import compact, group_cells, physical_groups, sizes_from_fields_only, sorted_nodes, with_image, write_msh
 
 
 @dataclass
@@ -263,15 +263,7 @@ def read(gmsh, path) -> PlateMesh:
 def _with_mirror_image(points, quads, region, edges, line):
     """A half mesh and its mirror image about its `line` edges (on z = const), joined there:
     the image's points after the half's, those on the line shared."""
-    on = np.unique(line)
-    zc = float(np.mean(points[on, 1]))                          # (gmsh puts them all on it exactly)
-    points = points.copy()
-    points[on, 1] = zc
-    image = np.arange(len(points))
-    off = np.setdiff1d(np.arange(len(points)), on)
-    image[off] = len(points) + np.arange(len(off))
-    mirrored = np.column_stack([points[off, 0], 2 * zc - points[off, 1]])
-    points = np.vstack([points, mirrored])
+    points, image = with_image(points, line, 1)
     quads = np.vstack([quads, image[quads][:, ::-1]])           # reversed: counter-clockwise again
     region = np.concatenate([region, region])
     edges = {k: np.vstack([v, image[v][:, ::-1]]) for k, v in edges.items()}
