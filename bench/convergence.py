@@ -49,25 +49,28 @@ def main():
     from fincli import swim
 
     nc0 = swim.CHORD_PANELS
-    ns0 = 2 * math.ceil(nc0 * 4.0)
+    ns0 = swim.spanwise_rings(nc0, 4.0, 1.0)
     print(f"rigid AR 4 rectangle in heave (h / c 0.05, k 0.5); the defaults: {nc0} x {ns0} rings, 128 steps a cycle")
     print(f"{'n_c':>4} {'n_s':>4} {'steps':>5} {'lift amp [N]':>12} {'thrust [N]':>10} {'time [s]':>8}")
     rows = {}
-    for nc, ns, spc in ((nc0, ns0, 128), (nc0, 16, 128), (nc0, 128, 128), (nc0, 16, 64), (nc0, 16, 256),
-                        (2 * nc0, 16, 128), (4 * nc0, 16, 128)):
+    chord = (nc0 // 2, nc0, 2 * nc0, 4 * nc0)
+    for nc, ns, spc in ((nc0, ns0, 128), (nc0, 4 * ns0, 128), (nc0, ns0, 64), (nc0, ns0, 256),
+                        *((n, ns0, 128) for n in chord if n != nc0)):
         rows[nc, ns, spc] = run(nc, ns, spc)
         L, T, sec = rows[nc, ns, spc]
         print(f"{nc:>4} {ns:>4} {spc:>5} {L:>12.4f} {T:>10.5f} {sec:>8.1f}", flush=True)
     for i, name in ((0, "lift amplitude"), (1, "mean thrust")):
-        a, b, c = (rows[n, 16, 128][i] for n in (nc0, 2 * nc0, 4 * nc0))
-        ratio = (a - b) / (b - c)
-        p = math.log2(ratio) if ratio > 1 else float("nan")
-        limit = c - (b - c) / (ratio - 1) if ratio > 1 else float("nan")
         default = rows[nc0, ns0, 128][i]
-        print(f"{name}: along the chord order {p:.2f}, limit {limit:.4f}; the defaults {100 * (default / limit - 1):+.2f} %, "
-              f"{2 * nc0} rings {100 * (b / limit - 1):+.2f} %; across the span {ns0} against 16 rings "
-              f"{100 * (default / rows[nc0, 16, 128][i] - 1):+.3f} %; steps 128 against 256 "
-              f"{100 * (rows[nc0, 16, 128][i] / rows[nc0, 16, 256][i] - 1):+.3f} %")
+        for three in (chord[:3], chord[1:]):
+            a, b, c = (rows[n, ns0, 128][i] for n in three)
+            ratio = (a - b) / (b - c)
+            p = math.log2(ratio) if ratio > 1 else float("nan")
+            limit = c - (b - c) / (ratio - 1) if ratio > 1 else float("nan")
+            print(f"{name}: along the chord from {three[0]}, {three[1]}, {three[2]} rings order {p:.2f}, limit {limit:.4f}; "
+                  f"the defaults {100 * (default / limit - 1):+.2f} %")
+        print(f"{name}: across the span {4 * ns0} against {ns0} rings {100 * (rows[nc0, 4 * ns0, 128][i] / default - 1):+.3f} %; "
+              f"steps 128 against 256 {100 * (default / rows[nc0, ns0, 256][i] - 1):+.3f} %, 64 against 128 "
+              f"{100 * (rows[nc0, ns0, 64][i] / default - 1):+.3f} %")
 
 
 if __name__ == "__main__":

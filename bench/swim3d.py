@@ -11,8 +11,8 @@ lattice's size, the steps per cycle and the wake (its length, its merging).
    (2D): the ratio.
 2. The velocity of 2e3 segments at 2e3 points: the compiled kernel against numpy's vectorised
    form of the same law (ns per point-segment pair).
-3. A-4L (3D): mean thrust and efficiency against the lattice's chordwise rings (4 .. 16, the
-   spanwise twice as many per chord), the steps per cycle (64 .. 512; the plate held rigid
+3. A-4L (3D): mean thrust, efficiency and the lift's first harmonic against the lattice's
+   chordwise rings (8 .. 32; across the span as many, at least 16: `swim.lattice_rings`), the steps per cycle (64 .. 512; the plate held rigid
    beside it) and the wake's length (10 .. 80 chords) and merging.
 4. Planform against bending: the eight 3D layups on the shipped planform, on a rectangle of the
    same length and area, and as the 2D strip; then the three made rigid (every modulus 1e4
@@ -108,15 +108,21 @@ def convergence():
         s = prepare(case, d, water=False).system
 
         def go(**kw):
-            a = swim.run(s, case=with_values(case, {f"swim.{k}": v for k, v in kw.items()}))[1]
-            return np.array([a["mean_thrust"], a["efficiency"]])
+            o, a = swim.run(s, case=with_values(case, {f"swim.{k}": v for k, v in kw.items()}))[:2]
+            h, sel = o["histories"], o["last_cycle"]
+            t = h["time"][sel]
+            w = 2 * np.pi / (t[-1] - t[0] + t[1] - t[0])
+            lift = abs(2 * np.mean(h["lift"][sel] * np.exp(-1j * w * t)))
+            return np.array([a["mean_thrust"], a["efficiency"], lift])
 
         base = go()
-        print("\nA-4L (3D): mean thrust and efficiency against the lattice's chordwise rings (default steps)")
-        rows = {n: go(panels=n) for n in (4, 6, 8, 12, 16)}
+        print("\nA-4L (3D): mean thrust, efficiency and lift's first harmonic against the lattice's chordwise rings "
+              "(default steps)")
+        rows = {n: go(panels=n) for n in (8, 12, 16, 24, 32)}
         for n, v in rows.items():
-            e = v / rows[16] - 1
-            print(f"  {n:>3} rings: thrust {v[0]:.5g} N ({e[0]:+.1e} from 16), efficiency {v[1]:.5f} ({e[1]:+.1e})")
+            e = v / rows[32] - 1
+            print(f"  {n:>3} x {swim.lattice_rings(with_values(case, {'swim.panels': n}))[1]:>2} rings: thrust {v[0]:.5g} N ({e[0]:+.1e} from 32), "
+                  f"efficiency {v[1]:.5f} ({e[1]:+.1e}), lift {v[2]:.5g} N ({e[2]:+.1e})", flush=True)
         print("steps per cycle (default rings): the change at each doubling")
         prev = None
         for n in (64, 128, 256, 512):

@@ -1,6 +1,7 @@
 """fincli benchmark of the 3D lattice's cost against its size: a rigid rectangle (chord 1 m) of
 aspect ratio 4, 8, 16 and 32 heaving 0.05 c at k = 0.5 in a 1 m/s stream, at `fin swim`'s 3D
-defaults (8 chordwise rings, twice as many per chord across the span, 128 steps a cycle, the wake
+defaults (16 chordwise rings, as many across the span up to AR 4 and 4 to a chord of span above:
+`swim.lattice_rings`; 128 steps a cycle, the wake
 kept for 40 chords and merged past 16 steps), from rest until the last two cycles' mean thrust
 and power agree within swim.CYCLE_TOLERANCE (as `fin swim` runs).
 
@@ -40,7 +41,7 @@ def run(aspect: float, cycles: int | None) -> dict:
     c, U, k, spc = 1.0, 1.0, 0.5, swim.MIN_STEPS
     outline = [(0.0, -aspect * c / 2), (c, -aspect * c / 2), (c, aspect * c / 2), (0.0, aspect * c / 2)]
     nc = swim.CHORD_PANELS
-    ns = 2 * math.ceil(nc * aspect)
+    ns = swim.spanwise_rings(nc, aspect, 1.0)
     L = Lattice.of(outline, nc, ns)
     f = k * U / (math.pi * c)
     dt = 1 / (f * spc)
@@ -103,7 +104,11 @@ def main():
         full = args.all or aspect <= 8
         rows.append(run(aspect, None if full else 2))
     steps8 = next(r["steps"] for r in rows if r["AR"] == 8)
-    print("rigid rectangles at the 3D defaults (8 x 16 AR rings, 128 steps a cycle, wake 40 chords, merged)")
+    from fincli import swim
+
+    nc = swim.CHORD_PANELS
+    print(f"rigid rectangles at the 3D defaults ({nc} x {swim.spanwise_rings(nc, 4.0, 1.0)} rings at AR 4, as many across "
+          f"a metre of span above, 128 steps a cycle, wake 40 chords, merged)")
     print(f"{'AR':>3} {'rings':>6} {'targets':>7} {'wake segs':>9} {'ms/step':>8} {'wake sum':>9} {'newest':>7} "
           f"{'solve':>6} {'LU':>4} {'GMRES it':>8} {'cycles':>6} {'run [s]':>9} {'setup [s]':>9}")
     for r in rows:

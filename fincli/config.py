@@ -224,7 +224,7 @@ class Swim:
     leading_edge_suction: bool = True
     friction: str = "ittc-1957"        # ittc-1957 | none
     panels: int | None = None          # 2D: the vortex sheet's Glauert terms (auto: 16); 3D: the
-                                       # lattice's rings along the chord (auto: 8)
+                                       # lattice's rings along the chord (auto: 16, swim.lattice_rings)
     basis: int = 2                     # Krylov blocks of the fin's reduced basis
     kinematics: "Kinematics | None" = None   # the kick in the stream (None: dynamic.kinematics)
     wake_length: float = 40.0          # 3D: the wake kept behind the plate, in chords of travel

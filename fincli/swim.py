@@ -415,18 +415,30 @@ def lattice_basis(sys_: System, lattice, blocks: int) -> np.ndarray:
 FLOWS = {"sheet": SheetFlow, "lattice": LatticeFlow}
 LARGE_FLOWS = {"sheet": CurvedSheetFlow, "lattice": DeformedLatticeFlow}
 DIVERGED = 1.0             # a run stops once the tip deflects by more than this many fin lengths
-CHORD_PANELS = 8           # the lattice's rings along the chord by default ...
-SPAN_DENSITY = 2.0         # ... and across the span, this many times as many per metre (an even count)
+CHORD_PANELS = 16          # the lattice's rings along the chord by default ...
+SPAN_RINGS = 4.0           # ... and across the span as many, or more where the span exceeds this many chords ...
+SPAN_MIN = 16              # ... and never fewer than this many
 
 
 def lattice_rings(case) -> tuple[int, int]:
     """The lattice's rings (along the chord, across the span) of a plate's swim: `swim.panels` or
-    CHORD_PANELS along the chord c; across the span b, SPAN_DENSITY times as many a metre, rounded
-    up to an even count (a ring edge on the centre line)."""
+    CHORD_PANELS along the chord c (the planform's length); across the span b as many (at least
+    SPAN_MIN), times b / (SPAN_RINGS c) where that is more than 1, rounded up to an even count (a
+    ring edge on the centre line). The lift and thrust converge at order 1.5 to 1.9 along the
+    chord; across the span they change little once the rings are no wider than SPAN_RINGS of their
+    lengths (bench/RESULTS.md: at 16 rings along the chord a rigid rectangle of aspect ratio 4 is
+    0.6 % from the limit in lift, AR 8 0.5 %, and 64 rings across the span in place of 16 move AR
+    4's lift by 7e-5). A flexible plate needs the floor: a plate of AR 4 at 6 rings along the
+    chord swims 11 % more efficiently with 6 rings across than with 12, 16 or 48, which agree
+    to 1.7 % (six rings' loads are too coarse a pattern to bend the plate right)."""
     outline = np.asarray(case.fin.planform.outline, float)
     nc = case.swim.panels or CHORD_PANELS
-    span = float(np.ptp(outline[:, 1]))
-    return nc, 2 * int(math.ceil(SPAN_DENSITY * nc * span / (2 * case.fin.planform.length)))
+    return nc, spanwise_rings(nc, float(np.ptp(outline[:, 1])), case.fin.planform.length)
+
+
+def spanwise_rings(nc: int, span: float, chord: float) -> int:
+    """The rings across the span b of `lattice_rings` at nc along the chord c."""
+    return 2 * int(math.ceil(0.5 * max(nc, SPAN_MIN) * max(1.0, span / (SPAN_RINGS * chord)) - 1e-9))
 
 
 def flow_of(case):

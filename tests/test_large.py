@@ -426,10 +426,11 @@ def plate_a4_large(tmp_path_factory):
 
 def test_plate_swims_as_small_at_a_tenth_of_the_kick_and_balances_at_the_seed_kick(plate_a4_large):
     """The lattice on the deformed plate: at a tenth of the seed kick within 0.5 % of the linear
-    lattice in thrust, power and efficiency (measured: 0.19 %, 0.27 %, 0.08 %); at the seed kick
-    the plate's elastic energy balances over the cycle (1e-3 of the power) and the reduced
-    plate's own check is within 5 % (measured: 3 % on this coarse plate, 1.3 % at the shipped
-    mesh)."""
+    lattice in thrust, power and efficiency (measured at 4 x 16 rings: 0.15 %, 0.09 %, 0.06 %;
+    at 4 x 8: 0.19 %, 0.27 %, 0.08 %); at the seed kick the plate's elastic energy balances over
+    the cycle (1e-3 of the power; measured 4.6e-5) and the reduced plate's own check is within
+    5 % (measured: 1.9 % on this coarse plate, 3 % at 4 x 8 rings; 0.51 % at the shipped mesh and
+    lattice)."""
     small, large = (swim_of(plate_a4_large, d, 0.1)[1] for d in ("small", "large"))
     for k in ("mean_thrust", "mean_power", "efficiency"):
         assert large[k] == pytest.approx(small[k], rel=5e-3), k

@@ -21,7 +21,7 @@ MODELS = {
     "2d": (ROOT / "configs" / "A-4L.yaml", {"mesh": {"fin_size": 1.45e-3, "far_size": 0.3},
                                             "swim": {"cycles": 2, "steps_per_cycle": 64}}, 16, 8),
     "3d": (ROOT / "configs" / "3d" / "A-4L.yaml", {"mesh": {"fin_size": 0.05},
-                                                   "swim": {"cycles": 2, "steps_per_cycle": 32}}, 8, 4),
+                                                   "swim": {"cycles": 2, "steps_per_cycle": 32}}, 16, 8),
 }
 
 
@@ -38,11 +38,14 @@ def runs(request, tmp_path_factory):
 
 
 def test_the_defaults_are_the_documented_ones(runs):
-    """panels auto: 16 Glauert terms (2D), 8 rings along the chord (3D); friction ittc-1957:
+    """panels auto: 16 Glauert terms (2D), 16 rings along the chord (3D) and, on the shipped
+    planform, whose span is less than four chords, 16 across; friction ittc-1957:
     C_f = 0.075 / (log10 Re - 2)^2 on both faces of the fin's area, Re on its length."""
     model, case, auto, _, out = runs
     a = out["defaults"][1]
     assert (a["panels"], a["wake"], a["friction_model"], a["leading_edge_suction"]) == (auto, "prescribed", "ittc-1957", True)
+    if model == "3d":
+        assert (a["spanwise_rings"], a["rings"]) == (16, 256)
     U, rho, nu = case.swim.speed, case.water_density, case.water_viscosity
     length = case.fin.layers[0].length if model == "2d" else case.fin.planform.length
     area = length if model == "2d" else case.fin.planform.area          # 2D: per metre of span
@@ -88,8 +91,8 @@ def test_a_free_wake_is_the_prescribed_one_at_a_small_kick(runs):
 def test_a_whole_number_of_panels_is_that_many(runs):
     """Half the default panels: that many in the result, and the mean thrust near the default's:
     within 2e-3 for the sheet, whose terms converge fast (measured: 6.5e-4), within 5 % for the
-    lattice, whose error falls as 1 / n, so that the change from 4 to 8 rings is the error at 8
-    (measured: 2.7 %; the issue of the 3D defaults)."""
+    lattice, whose error falls as about n^-1.5, so that the change from 8 to 16 rings is some
+    twice the error at 16 (measured: 1.0 %, and 2.9 % from 4 to 8)."""
     model, _, _, fewer, out = runs
     a, b = out["defaults"][1], out["fewer panels"][1]
     assert b["panels"] == fewer

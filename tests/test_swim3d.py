@@ -406,15 +406,16 @@ def test_a_wide_flexible_plate_swims_as_the_2d_strip(tmp_path):
     ratio 4 (its side edges held in cylindrical bending, as the strip bends), heaving 5 cm and
     pitching 5 deg at k = 1.5 with the tip deflecting some 6 cm: its thrust per metre of span and
     its efficiency within 3 % of the 2D `fin swim` of the same layup and kick, two independent
-    fluid models (measured with 6 rings along the chord: -2.3 % and +1.1 %; the lattice's own
-    error at 6 rings is about 1 %). The leading-edge suction's share of the thrust within a
-    factor 2 of the strip's (measured 6.7 % against 9.9 %; taken in the plane of the undeflected
-    plate, the lattice's suction took in the pressure's push on the bent plate's slope: -2.2 %)."""
+    fluid models (measured at the default 16 x 16 rings: -1.7 % and +0.3 %; at 6 x 48 rings, the
+    lattice's own error about 1 %, -2.3 % and +1.1 %). The leading-edge suction's share of the
+    thrust within a factor 2 of the strip's (measured 9.5 % against 9.9 %; taken in the plane of
+    the undeflected plate, the lattice's suction took in the pressure's push on the bent plate's
+    slope: -2.2 %)."""
     kick = {"speed": 1.0, "steps_per_cycle": 64, "cycles": 4,
             "kinematics": {"heave_amplitude": 0.05, "pitch_amplitude": 5.0, "frequency": 0.6, "phase": -90}}
     plate = tmp_path / "plate.yaml"
     plate.write_text(yaml.safe_dump({
-        "extends": str(A4), "name": "ar4", "mesh": {"fin_size": 0.04}, "pool": {"width": 7.2}, "swim": {**kick, "panels": 6},
+        "extends": str(A4), "name": "ar4", "mesh": {"fin_size": 0.04}, "pool": {"width": 7.2}, "swim": kick,
         "fin": {"planform": {"outline": rectangle(4, 0.8), "sides": "cylindrical"}}}))
     strip = tmp_path / "strip.yaml"
     strip.write_text(yaml.safe_dump({"extends": str(ROOT / "configs" / "A-4L.yaml"), "name": "strip", "swim": kick}))
