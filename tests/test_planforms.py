@@ -119,6 +119,23 @@ def test_outline_and_family_together_are_refused_and_extends_replaces_the_shape(
     assert "# planform: lunate, 0.6 m long, 0.7 m across" in r.stderr and "Traceback" not in r.stderr
 
 
+def test_fin_validate_prints_the_swims_lattice(tmp_path):
+    """`swim.panels: auto` resolved as `fin swim` will: 16 rings along the chord and as many across
+    on a span under 4 chords; 10 chords of span get 16 x 10 / 4 = 40 across; a whole number of
+    panels is that many along the chord, with at least 16 across."""
+    r = fin("validate", _case(tmp_path, {"family": "lunate", "span": B, "chord": 0.4, "tip_sweep": 0.2}, "moon"))
+    assert r.returncode == 0, r.stderr
+    assert "# fin swim's lattice: 16 x 16 rings (swim.panels auto" in r.stderr
+    r = fin("validate", _case(tmp_path, {"family": "trapezoid", "span": 6.0, "chord": 0.6, "tip_chord": 0.6}, "wide"))
+    assert r.returncode == 0, r.stderr
+    assert "# fin swim's lattice: 16 x 40 rings" in r.stderr
+    few = tmp_path / "few.yaml"
+    few.write_text(yaml.safe_dump({"extends": str(A4), "name": "few", "swim": {"panels": 6}}))
+    r = fin("validate", few)
+    assert r.returncode == 0, r.stderr
+    assert "# fin swim's lattice: 6 x 16 rings (swim.panels)" in r.stderr
+
+
 def _span_efficiency(outline, alpha=np.radians(2.0), nc=8, ns=32):
     """C_L^2 / (pi AR C_Di) of the steady lattice, C_Di in the Trefftz plane from the trailing
     edge's circulation by the test's own Glauert series (as test_swim3d's glide)."""
