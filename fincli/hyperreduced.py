@@ -47,7 +47,7 @@ RITZ = 4                   # leading Ritz vectors whose modal derivatives join t
 ROTATIONS = 8              # a plate's: the rotation fields of its first linear vectors join it on their own
 CHECK_ITERATIONS = 30      # the check's iterations on the full model's tangent at the reduced state
 FIT_TOLERANCE = 1e-5       # the weights' fit: |G w - b| <= FIT_TOLERANCE |b| on the training states
-BATCH = 32                 # elements the greedy adds at a time
+BATCH = 64                 # elements the greedy adds at a time (at least; half the sample once that is more)
 AMPLITUDES = (0.25, 0.5)  # training tip deflections of each Ritz vector, in fin lengths ...
 MIXTURES = 3               # ... and random mixtures of them
 HOLD = 1e-2                # a Newton iteration of a step that moved the state by less than this ...
