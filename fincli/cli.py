@@ -271,10 +271,20 @@ def format_modal_table(results: dict) -> str:
         r = next(r for r in results.values() if r.mesh_check)
         worst = max(float(np.nanmax(np.abs(r.mesh_change[r.fin_energy_fraction > 0.5]), initial=0.0))
                     for r in results.values())
-        lines.append(f"mesh check: every element size / {r.mesh_check['refine']:g} ({r.mesh_check['dofs']} dofs); "
+        refine = r.mesh_check['refine']
+        lines.append(f"mesh check: every element size / {refine:g} ({r.mesh_check['dofs']} dofs); "
                      f"the largest change of a fin mode {100 * worst:.3g} %"
                      + ("  (above 1 %: refine the mesh)" if worst > 0.01 else ""))
+        # the change is the error times 1 - refine^-p, p the order the frequencies converge at
+        lines.append(f"  this mesh's own error is larger than the change: {error_factor(refine, 2):.2g} times it at "
+                     f"second order, {error_factor(refine, 1):.2g} at first")
     return "\n".join(lines)
+
+
+def error_factor(refine: float, order: float) -> float:
+    """A mesh's error over the change its mesh check shows, at a convergence order: e(h) = C h^p,
+    e(h) - e(h / r) = e(h) (1 - r^-p)."""
+    return 1.0 / (1.0 - refine ** -order)
 
 
 @app.command("modal")

@@ -38,6 +38,8 @@ def _checked(args, out):
     r = fin("modal", *args, "--mesh-check", "-o", out)
     assert r.returncode == 0, r.stderr
     assert "mesh chg" in r.stdout and "mesh check: every element size / 1.5" in r.stdout
+    # at refine 1.5 the change is 1 - 1.5^-p of the error: 5/9 of it at second order, 1/3 at first
+    assert "this mesh's own error is larger than the change: 1.8 times it at second order, 3 at first" in r.stdout
     with h5py.File(out) as f:
         g = f["modal/water"]
         assert g["mesh_change"].attrs["units"] == "1" and g.attrs["mesh_check_refine"] == 1.5
