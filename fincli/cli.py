@@ -275,9 +275,7 @@ def format_modal_table(results: dict) -> str:
         lines.append(f"mesh check: every element size / {refine:g} ({r.mesh_check['dofs']} dofs); "
                      f"the largest change of a fin mode {100 * worst:.3g} %"
                      + ("  (above 1 %: refine the mesh)" if worst > 0.01 else ""))
-        # the change is the error times 1 - refine^-p, p the order the frequencies converge at
-        lines.append(f"  this mesh's own error is larger than the change: {error_factor(refine, 2):.2g} times it at "
-                     f"second order, {error_factor(refine, 1):.2g} at first")
+        lines.append(error_line(refine))      # the change is the error times 1 - refine^-p
     return "\n".join(lines)
 
 
@@ -430,7 +428,14 @@ def format_peak_changes(changes: dict, refine: float) -> str:
     worst = {k: float(np.max(np.abs(v))) for k, v in changes.items()}
     cells = ", ".join(f"{k.replace('_peak', '')} {100 * v:.3g} %" for k, v in worst.items())
     return (f"mesh check: every element size / {refine:g}; largest change of a per-cycle peak: {cells}"
-            + ("  (above 1 %: refine the mesh)" if max(worst.values()) > 0.01 else ""))
+            + ("  (above 1 %: refine the mesh)" if max(worst.values()) > 0.01 else "") + "\n"
+            + error_line(refine))
+
+
+def error_line(refine: float) -> str:
+    """What a mesh check's change says of the mesh's own error (`error_factor`)."""
+    return (f"  this mesh's own error is larger than the change: {error_factor(refine, 2):.2g} times it at "
+            f"second order, {error_factor(refine, 1):.2g} at first")
 
 
 @app.command("swim")

@@ -73,6 +73,7 @@ def test_dynamic_mesh_check_stores_the_change_of_the_peaks(tmp_path):
             "--mesh-check-refine", 1.25, "--fin-size", 1.45e-3, "--far-size", 0.4, "--mesh-dir", tmp_path)
     assert r.returncode == 0, r.stderr
     assert "mesh check: every element size / 1.25; largest change of a per-cycle peak" in r.stdout
+    assert "this mesh's own error is larger than the change: 2.8 times it at second order, 5 at first" in r.stdout
     with h5py.File(out) as f:
         a = f["dynamic"].attrs
         assert a["mesh_check_refine"] == 1.25
