@@ -279,12 +279,6 @@ def format_modal_table(results: dict) -> str:
     return "\n".join(lines)
 
 
-def error_factor(refine: float, order: float) -> float:
-    """A mesh's error over the change its mesh check shows, at a convergence order: e(h) = C h^p,
-    e(h) - e(h / r) = e(h) (1 - r^-p)."""
-    return 1.0 / (1.0 - refine ** -order)
-
-
 @app.command("modal")
 def modal_cmd(config: Path = typer.Argument(..., help="YAML case file."),
               medium: Optional[str] = typer.Option(
@@ -433,9 +427,11 @@ def format_peak_changes(changes: dict, refine: float) -> str:
 
 
 def error_line(refine: float) -> str:
-    """What a mesh check's change says of the mesh's own error (`error_factor`)."""
-    return (f"  this mesh's own error is larger than the change: {error_factor(refine, 2):.2g} times it at "
-            f"second order, {error_factor(refine, 1):.2g} at first")
+    """What a mesh check's change says of the mesh's own error (`results.mesh_error_factor`)."""
+    from .results import mesh_error_factor
+
+    return (f"  this mesh's own error is larger than the change: {mesh_error_factor(refine, 2):.2g} times it at "
+            f"second order, {mesh_error_factor(refine, 1):.2g} at first")
 
 
 @app.command("swim")

@@ -267,6 +267,12 @@ class ResultWriter:
             g.attrs[k] = v
 
 
+def mesh_error_factor(refine: float, order: float) -> float:
+    """A mesh's own error over the change (`mesh_change`) its mesh check shows, at a convergence
+    order p: e(h) = C h^p, so e(h) - e(h / r) = e(h) (1 - r^-p)."""
+    return 1.0 / (1.0 - refine ** -order)
+
+
 def solver_description(attrs) -> str:
     """'reduced solver, 24 vectors, error estimate 1.9e-06' or 'full solver, 105321 dofs'."""
     solver = attrs.get("solver", "full")

@@ -65,6 +65,11 @@ def test_mesh_check_changes_shrink_as_the_mesh_is_refined(tmp_path, config, coar
     assert np.all(b < a), (a, b)
     r = fin("show", tmp_path / "fine.h5")
     assert "mesh change (every element size / 1.5)" in r.stdout
+    r = fin("report", tmp_path / "fine.h5", "-o", tmp_path / "report")
+    assert r.returncode == 0, r.stderr
+    text = (tmp_path / "report" / "README.md").read_text()
+    assert "## Mesh check" in text
+    assert "the error is 1.8 (second order) to 3 (first order) times the change at r = 1.5" in text
 
 
 def test_dynamic_mesh_check_stores_the_change_of_the_peaks(tmp_path):

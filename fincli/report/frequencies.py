@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..results import mesh_error_factor
 from .cases import FAMILIES, ResultCase, fin_modes
 from .plots import fin_outline, pyplot, save
 
@@ -36,11 +37,16 @@ def mesh_check_notes(cases: list[ResultCase]) -> list[str]:
     checked = [(c, md, m) for c in cases for md, m in c.modal.items() if m["mesh_change"] is not None]
     if not checked:
         return []
+    refines = sorted({float(m["mesh_check_refine"]) for _, _, m in checked})
     lines = ["## Mesh check", "",
              "Each checked case was solved again with every element size divided by the stated factor (fin_size "
              "and far_size, and in 3D the growth rates of the pool's elements); the change of each frequency is "
              f"in the tables above. Fin modes that move by more than {MESH_FLAG:.0%} (bold there) are not "
-             "converged to that level: refine the mesh before reading them to more digits.", ""]
+             "converged to that level: refine the mesh before reading them to more digits. A change is not the "
+             "error of the case's mesh: at refinement r and convergence order p it is 1 - r^-p of it, so the error "
+             "is " + "; ".join(f"{mesh_error_factor(r, 2):.2g} (second order) to {mesh_error_factor(r, 1):.2g} (first "
+                               f"order) times the change at r = {r:g}" for r in refines)
+             + " (the 3D pool's wet modes converge at order 1.6-1.7: README, \"Convergence at the edges\").", ""]
     flagged = []
     for c, md, m in checked:
         for i, (v, share) in enumerate(zip(m["mesh_change"], m["fin_energy_fraction"])):
