@@ -41,7 +41,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import nnls
 
 RITZ = 4                   # leading Ritz vectors whose modal derivatives join the basis
 ROTATIONS = 8              # a plate's: the rotation fields of its first linear vectors join it on their own
@@ -219,6 +218,8 @@ def fit_weights(G: np.ndarray, tol: float = FIT_TOLERANCE, batch: int = BATCH):
     With more rows than elements, G is first replaced by R of G = Q R: the residual's norm, the
     columns' norms and their scores against it are the same with R (b = G 1 lies in G's range),
     and each NNLS works on fewer rows (a plate: 1426 -> 1200, its fit 3.0 -> 2.3 s)."""
+    from scipy.optimize import nnls          # here: scipy.optimize takes 0.15 s to import, and every fin swim imports this module
+
     if G.shape[0] > G.shape[1]:
         G = np.linalg.qr(G.astype(np.float64), mode="r").astype(G.dtype)
     b = G.sum(axis=1, dtype=np.float64)

@@ -29,7 +29,6 @@ int_0^inf G(k) / k cos(k s) dk. A plate's added mass in heave: rho pi c^2 / 4 pe
 from __future__ import annotations
 
 import numpy as np
-import scipy.integrate as si
 import scipy.special as ss
 
 
@@ -70,6 +69,8 @@ def wagner(s):
     """Wagner's function phi(s), s = U t / b: the circulatory lift's share of its final value
     after a sudden start, from Theodorsen's F(k): phi(s) = (2 / pi) int_0^inf F(k) / k sin(k s)
     dk = 1 + (2 / pi) int_0^inf (F(k) - 1) / k sin(k s) dk (a Fourier integral, QAWF)."""
+    import scipy.integrate as si            # here: 0.17 s to import, and every fin swim imports this module
+
     def f(k):
         k = max(k, 1e-12)
         return (theodorsen(k).real - 1.0) / k
