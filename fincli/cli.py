@@ -188,10 +188,12 @@ def validate(config: Path = typer.Argument(..., help="YAML case file.")):
                        f"z from {max(zs):g} down to {min(zs):g} m ('.': off the blade)", err=True)
             for line in ply_map(case):
                 typer.echo(f"#   {line}", err=True)
-            from .swim import lattice_rings
+            from . import swim
 
-            nc, ns = lattice_rings(case)
-            how = "swim.panels" if case.swim.panels else "swim.panels auto: 16 along the chord, as many across (at least 16), more past a span of 4 chords"
+            nc, ns = swim.lattice_rings(case)
+            how = "swim.panels" if case.swim.panels else (
+                f"swim.panels auto: {swim.CHORD_PANELS} along the chord, as many across (at least "
+                f"{swim.SPAN_MIN}), more past a span of {swim.SPAN_RINGS:g} chords")
             typer.echo(f"# fin swim's lattice: {nc} x {ns} rings ({how})", err=True)
 
 
