@@ -45,6 +45,13 @@ MAX_ITERATIONS = 30
 BACKTRACKS = 12           # a far Newton step that raises the residual is halved at most this many times
 
 
+def dynamic_matrix(ctx: dict, M, C, MJ, Mxy, Kt):
+    """The plate's own block of a step's Jacobian: d/dq of M q'' + C q' + f(q) - the frame's
+    fields, q' and q'' by the step's BDF (ctx), Kt the internal force's tangent."""
+    bq, bv, c, thd = ctx["bq"][0], ctx["bv"][0], ctx["c"], ctx["thd"]
+    return M * (bv * bq) + (C * bq if C is not None else 0.0) + Kt - c[2] * MJ - c[3] * Mxy - 2 * thd * bq * MJ
+
+
 class DeformedStream3D(Stream3D):
     """`Stream3D` with the lattice on the deformed plate (`structure`: a `LargeStructure3D`)."""
 
@@ -95,6 +102,20 @@ class DeformedStream3D(Stream3D):
         """Fin-frame points (k, 3) of the deformed plate: "corners", "colloc", "centroid", "seg"."""
         return self.base[where] + (self.structure.rows[where] @ q).T
 
+    def moved(self, where: str, qd: np.ndarray) -> np.ndarray:
+        """The elastic velocity (k, 3), fin frame, of the plate's points `where` at the rate qd."""
+        return np.einsum("cpm,m->pc", self.structure.rows[where], qd)
+
+    def onto(self, where: str, F: np.ndarray) -> np.ndarray:
+        """The generalised forces of point forces F (k, 3), fin frame, at the plate's points `where`."""
+        return np.einsum("cpm,pc->m", self.structure.rows[where], F)
+
+    def internal(self, q: np.ndarray, jacobian: bool, held):
+        """The plate's internal force at q and its tangent (the `held` one if given, None if not
+        asked for): the reduced model's."""
+        rom = self.structure.rom
+        return rom.tangent(q) if jacobian and held is None else (rom.force(q), held)
+
     def normals(self, corners: np.ndarray):
         """Each ring's unit normal (N, 3) and the cross product c and its length (for dn/dq)."""
         d1 = corners[self.c11] - corners[self.c00]
@@ -115,14 +136,17 @@ class DeformedStream3D(Stream3D):
 
     # -- the step
 
+    def predict(self) -> np.ndarray:
+        """The step's predictor of the plate: extrapolated, its stretch relaxed (`relax`)."""
+        return self.structure.rom.relax(extrapolate(self.q_hist, self.q[-1]), tangent=self.held)
+
     def _begin(self):
         """What a step holds: the frame, the BDF coefficients, the kernels at the predicted
         geometry (the bound rings on the no-flux points and on the segments' points, the newest
         stretch's pull) and the wake's velocity there; the predictor (and the stretch relaxed)."""
         t = (self.n + 1) * self.dt
         O, R, _, thd = self.frame(t)
-        q = extrapolate(self.q_hist, self.q[-1])
-        q = self.structure.rom.relax(q, tangent=self.held)
+        q = self.predict()
         G = extrapolate(self.G_hist, self.G[-1])
         corners = self.points(q, "corners")
         Pk, Ps = self.points(q, "colloc"), self.points(q, "seg")
@@ -143,8 +167,18 @@ class DeformedStream3D(Stream3D):
         return ctx, np.concatenate([q, G])
 
     def _residual(self, x: np.ndarray, ctx: dict, jacobian: bool = True, held: np.ndarray | None = None):
+        """(the residual, the Jacobian or None, what the loads need) at x = (q, G)."""
+        st = self.structure
+        res, out = self._state(x, ctx, jacobian, held)
+        if not jacobian:
+            return res, None, out
+        return res, self._jacobian(ctx, out, dynamic_matrix(ctx, st.M, st.C, st.MJ, st.Mxy, out["Kt"])), out
+
+    def _state(self, x: np.ndarray, ctx: dict, jacobian: bool = False, held: np.ndarray | None = None):
+        """The residual at x = (q, G) (the plate's equations, then the no-flux points') and the
+        step's quantities at x (the plate's tangent "Kt" when `jacobian`)."""
         st, L, rho = self.structure, self.lattice, self.rho
-        m, N = self.m, self.nc * self.ns
+        m = self.m
         q, G = x[:m], x[m:]
         R, thd, c, t = ctx["R"], ctx["thd"], ctx["c"], ctx["t"]
         (bq, rq), (bv, rv), (bg, rg) = ctx["bq"], ctx["bv"], ctx["bg"]
@@ -155,9 +189,8 @@ class DeformedStream3D(Stream3D):
         nw = n @ R.T
         Pk, Ps, Pc = self.points(q, "colloc"), self.points(q, "seg"), self.points(q, "centroid")
         Xk, Xs = self.world(Pk, t), self.world(Ps, t)
-        rows = st.rows
-        Vk = self._velocity(Xk, t) + (np.einsum("cpm,m->pc", rows["colloc"], qd)) @ R.T
-        Vs = self._velocity(Xs, t) + (np.einsum("cpm,m->pc", rows["seg"], qd)) @ R.T
+        Vk = self._velocity(Xk, t) + self.moved("colloc", qd) @ R.T
+        Vs = self._velocity(Xs, t) + self.moved("seg", qd) @ R.T
         stream = np.array([self.U, 0.0, 0.0])
         G_te = G[self.te]
         # no flux: the bound rings (fin frame kernels, turned), the newest stretch with G_te, the rest
@@ -173,19 +206,27 @@ class DeformedStream3D(Stream3D):
         dG = bg * G + rg
         area = L.area.ravel()
         Fu = rho * (dG * area)[:, None] * nw
-        Fs_f, Fu_f = Fs @ R, Fu @ R                                # fin frame
-        Qw = np.einsum("cpm,pc->m", rows["seg"], Fs_f) + np.einsum("cpm,pc->m", rows["centroid"], Fu_f)
-        fr, Kt = st.rom.tangent(q) if jacobian and held is None else (st.rom.force(q), held)
+        Qw = self.onto("seg", Fs @ R) + self.onto("centroid", Fu @ R)     # fin frame
+        fr, Kt = self.internal(q, jacobian, held)
         res_s = (st.M @ qdd + (st.C @ qd if st.C is not None else 0.0) + fr - st.F @ c - c[2] * (st.MJ @ q)
                  - c[3] * (st.Mxy @ q) - 2 * thd * (st.MJ @ qd) - Qw)
-        res = np.concatenate([res_s, res_f])
         out = {"Fs": Fs, "Fu": Fu, "Vs": Vs, "Xs": Xs, "nw": nw, "Pc": Pc, "qd": qd, "dG": dG, "Qw": Qw,
-               "corners": corners, "Kt": Kt}
-        if not jacobian:
-            return res, None, out
+               "corners": corners, "Kt": Kt, "geometry": (n, d1, d2, ncr, Qs, l, gs, Qk + vb)}
+        return np.concatenate([res_s, res_f]), out
+
+    def _jacobian(self, ctx: dict, out: dict, Ks: np.ndarray) -> np.ndarray:
+        """The step's Jacobian (m + N) at the state of `out` on the rows `structure.rows` (m
+        columns), the plate's own block Ks (m, m) given (`dynamic_matrix`)."""
+        st, L, rho = self.structure, self.lattice, self.rho
+        rows = st.rows
+        m, N = Ks.shape[0], self.nc * self.ns
+        R, thd = ctx["R"], ctx["thd"]
+        bq, bg = ctx["bq"][0], ctx["bg"][0]
+        n, d1, d2, ncr, Qs, l, gs, Qkv = out["geometry"]
+        nw = out["nw"]
+        area = L.area.ravel()
         Jm = np.zeros((m + N, m + N))
-        Jm[:m, :m] = (st.M * (bv * bq) + (st.C * bq if st.C is not None else 0.0) + Kt - c[2] * st.MJ
-                      - c[3] * st.Mxy - 2 * thd * bq * st.MJ)
+        Jm[:m, :m] = Ks
         # the loads in G: d Fs / d G = rho (Qs x l) seg_rows, d Fu / d G = rho bg A n
         kj = rho * np.cross(Qs, l) @ R                              # (S, 3) fin frame, per unit g_s
         dQw_G = (self.seg_sparse.T @ np.einsum("cpm,pc->pm", rows["seg"], kj)).T \
@@ -203,17 +244,13 @@ class DeformedStream3D(Stream3D):
         turnk = np.stack([-RUk[1], RUk[0], np.zeros_like(RUk[2])])
         dQk = -(bq * RUk + thd * turnk)                              # (3, N, m)
         dn = self.dnormal(n, d1, d2, ncr)                            # (N, 3, m) fin frame
-        Jm[m:, :m] = np.einsum("cpm,pc->pm", dQk, nw) + np.einsum("pc,pcm->pm", (Qk + vb) @ R, dn)
+        Jm[m:, :m] = np.einsum("cpm,pc->pm", dQk, nw) + np.einsum("pc,pcm->pm", Qkv @ R, dn)
         Jm[m:, m:] = np.einsum("pnk,pk->pn", ctx["uk"], n)
         Jm[m:, m + self.te] += np.einsum("pjk,pk->pj", ctx["u_new_k"], nw)
-        return res, Jm, out
+        return Jm
 
     def step(self) -> dict:
-        st = self.structure
-        if self.free_wake and len(self.wake_G):
-            self._convect_free()
-        else:
-            self.wake_pts = self.wake_pts + np.array([self.U * self.dt, 0.0, 0.0])
+        self._advance_wake()
         ctx, x = self._begin()
         m = self.m
         res, A, out = self._residual(x, ctx)
@@ -237,6 +274,18 @@ class DeformedStream3D(Stream3D):
             if done:
                 break
         self.iterations.append(it)
+        return self._accept(x, ctx, out)
+
+    def _advance_wake(self) -> None:
+        """The wake moved over the step: by U dt, or by its own velocity too (a free wake)."""
+        if self.free_wake and len(self.wake_G):
+            self._convect_free()
+        else:
+            self.wake_pts = self.wake_pts + np.array([self.U * self.dt, 0.0, 0.0])
+
+    def _accept(self, x: np.ndarray, ctx: dict, out: dict) -> dict:
+        """The step's solution x = (q, G) kept, its loads, and the row it sheds into the wake."""
+        m = self.m
         q, G = x[:m], x[m:]
         qd = out["qd"]
         self.forces = (out["Fs"] @ ctx["R"], out["Fu"] @ ctx["R"])      # the water's on the plate, fin frame
@@ -284,7 +333,7 @@ class DeformedStream3D(Stream3D):
         Fs = rho * gam[:, None] * np.cross(V, l)
         Xc = self.world(out["Pc"], t)
         Fu = out["Fu"]
-        Vc = self._velocity(Xc, t) + np.einsum("cpm,m->pc", st.rows["centroid"], qd) @ R.T
+        Vc = self._velocity(Xc, t) + self.moved("centroid", qd) @ R.T
         lead = self.seg_lead
         n_lead = nw                                                 # each spanwise segment's ring's normal
         Fl = Fs[lead]
