@@ -2,7 +2,7 @@
 `large` against `small`, whole commands with the mesh reused (the best of two runs), and the
 large runs' phases.
 
-    python bench/large.py            (about 5 minutes on the project's 2-core machine)
+    python bench/large.py            (about 8 minutes on the project's 2-core machine)
     python bench/large.py --quick    (the 2D lines only)
 
 1. `fin static configs/A-3L.yaml` with the seed tip force (10 N/m), small and large; and at
@@ -10,6 +10,8 @@ large runs' phases.
 2. `fin swim configs/A-5L.yaml` (2D) small and large: the ratio, and the large run's phases
    (the reduced basis with its modal derivatives and sampled elements, the stepping, the check).
 3. `fin swim configs/3d/A-4L.yaml` small and large, the same.
+4. `fin swim configs/3d/A-5L.yaml` large: its reduced plate fails its check, and `swim.structure:
+   auto` swims it again condensed (`flow.condensed3d`): the whole command and its phases.
 """
 
 from __future__ import annotations
@@ -70,6 +72,20 @@ def swim(cfg: Path, d: str, label: str):
         print(f"  small {_line(outs, word)}  |  large {_line(outl, word)}")
 
 
+def condensed(cfg: Path, d: str, label: str):
+    """A layup whose reduced plate fails its check: `swim.structure: auto` swims it again with the
+    condensed plate (one run: about 3 minutes)."""
+    t = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "fincli", "swim", str(cfg), "--deflection", "large", "-o",
+                        Path(d) / "c.h5", "--mesh-dir", d, "--timings"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    print(f"fin swim {label} large, auto: {time.perf_counter() - t:.1f} s whole command (the reduced plate, then the "
+          f"condensed one); phases: {_timings(r.stdout)}")
+    print(f"  {_line(r.stdout, 'Newton iterations')}")
+    for word in ("mean thrust", "efficiency", "tip deflection"):
+        print(f"  {_line(r.stdout, word)}")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
@@ -80,6 +96,7 @@ def main():
         swim(ROOT / "configs" / "A-5L.yaml", d, "A-5L (2D)")
         if not a.quick:
             swim(ROOT / "configs" / "3d" / "A-4L.yaml", d, "A-4L (3D)")
+            condensed(ROOT / "configs" / "3d" / "A-5L.yaml", d, "A-5L (3D)")
 
 
 if __name__ == "__main__":

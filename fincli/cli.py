@@ -453,6 +453,9 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                                                "water's panels (swim.panels: the sheet's terms in 2D, the lattice's "
                                                "chordwise rings in 3D): their error by Richardson's extrapolation."),
              deflection: Optional[str] = DEFLECTION,
+             structure: Optional[str] = typer.Option(None, "--structure", help="3D with --deflection large: "
+                                                     "reduced, condensed (the plate's stretch at full order) or "
+                                                     "auto (condensed where the reduced plate's check is above 1 %)."),
              output: Optional[Path] = OUTPUT, mesh_dir: str = MESH_DIR,
              fin_size: Optional[float] = FIN_SIZE, far_size: Optional[float] = FAR_SIZE,
              timings: bool = typer.Option(False, "--timings", help="Print phase timings.")):
@@ -466,7 +469,7 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
         case = _load(config, _overrides(mesh={"fin_size": fin_size, "far_size": far_size}, fin={"deflection": deflection},
                                         swim={"speed": "self-propelled" if self_propelled else speed,
                                               "cycles": cycles, "steps_per_cycle": steps_per_cycle, "wake": wake,
-                                              "power": power}))
+                                              "power": power, "structure": structure}))
         from .swim import kick, regime_line
 
         out = output or case.output_path
@@ -493,7 +496,7 @@ def swim_cmd(config: Path = typer.Argument(..., help="YAML case file."),
                                          case.fin.length, SMALL_DEFLECTION, remedy=True)
             if w:
                 _warn(w)
-        elif r["attrs"]["structure_error_estimate"] > ERROR_WARNING:
+        elif r["attrs"].get("structure_error_estimate", 0.0) > ERROR_WARNING:
             _warn(f"the reduced fin's tip is {100 * r['attrs']['structure_error_estimate']:.2g} % of its peak from the "
                   "full plies' (the full model solved under the reduced one's load at the last cycle's largest bend): "
                   f"above {100 * ERROR_WARNING:g} %: the large-deflection results are outside the reduced fin's range")
@@ -545,9 +548,18 @@ def format_swim_summary(name: str, a: dict, units: dict) -> str:
         lines.insert(-1, f"  side force      {a['side_force_peak']:>11.4g} {F} peak; roll {a['roll_moment_peak']:.4g}, "
                          f"yaw {a['yaw_moment_peak']:.4g} {units['moment']} peak")
     if a.get("deflection") == "large":
-        lines.insert(-1, f"  large deflection: {a['newton_iterations']:.2f} Newton iterations a step (at most "
-                         f"{a['newton_iterations_max']}); the reduced fin's tip within "
-                         f"{100 * a['structure_error_estimate']:.2g} % of its peak of the full plies'")
+        newton = (f"  large deflection: {a['newton_iterations']:.2f} Newton iterations a step (at most "
+                  f"{a['newton_iterations_max']}); ")
+        if a.get("structure") == "condensed":
+            lines[0] = lines[0].replace(f"reduced fin of {a['basis_size']} vectors", "the plate at full order but "
+                                        f"its deflection ({a['basis_size']} shapes)")
+            was = a.get("reduced_structure_error_estimate")
+            lines.insert(-1, newton + "the plate's in-plane displacements and rotations at full order (swim.structure: "
+                         "condensed" + (f"; the reduced plate's check was {100 * was:.2g} %" if was is not None else "")
+                         + ")")
+        else:
+            lines.insert(-1, newton + f"the reduced fin's tip within {100 * a['structure_error_estimate']:.2g} % of its "
+                         "peak of the full plies'")
     if a.get("self_propelled"):
         per = (f"; the strip's per-metre forces and power times fin_width {a['fin_width']:g} m" if "fin_width" in a
                else "")

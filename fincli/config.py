@@ -81,7 +81,7 @@ DEFAULTS: dict[str, Any] = {
     },
     "static": {"tip_force": [0.0, -10.0], "tip_moment": 0.0, "pressure": 0.0, "gravity": False},
     "swim": {"speed": 2.0, "cycles": "auto", "steps_per_cycle": "auto", "wake": "prescribed",
-             "leading_edge_suction": True, "friction": "ittc-1957", "panels": "auto", "basis": 2,
+             "leading_edge_suction": True, "friction": "ittc-1957", "panels": "auto", "basis": 2, "structure": "auto",
              "wake_length": 40.0,
              # null: as dynamic.kinematics (the kick the pool's dynamics use)
              "kinematics": {"pitch_amplitude": None, "heave_amplitude": None, "phase": None, "frequency": None},
@@ -230,6 +230,8 @@ class Swim:
     wake_length: float = 40.0          # 3D: the wake kept behind the plate, in chords of travel
     self_propelled: bool = False       # speed: self-propelled: the speed where net thrust = the body's drag
     power: float | None = None         # W: self-propelled at this ankle power (the kick's frequency scaled)
+    structure: str = "auto"            # 3D large deflection: reduced | condensed | auto (reduced, condensed
+                                       # where the reduced plate's check is above 1 %)
 
 
 @dataclass(frozen=True)
@@ -270,6 +272,7 @@ class Swimmer:
 
 
 WAKES = ("prescribed", "free")
+STRUCTURES = ("auto", "reduced", "condensed")
 FRICTIONS = ("ittc-1957", "none")
 
 
@@ -1093,5 +1096,9 @@ def _swim(ck: Checker, cfg: dict, model: str) -> tuple[Swim, Swimmer]:
                 auto_int("steps_per_cycle", 8, 100000), ck.choice(sw["wake"], "swim.wake", WAKES),
                 sw["leading_edge_suction"], ck.choice(sw["friction"], "swim.friction", FRICTIONS),
                 auto_int("panels", 2, 200), ck.integer(sw["basis"], "swim.basis", 1), swim_kin,
-                ck.number(sw["wake_length"], "swim.wake_length", positive=True), self_propelled, power)
+                ck.number(sw["wake_length"], "swim.wake_length", positive=True), self_propelled, power,
+                ck.choice(sw["structure"], "swim.structure", STRUCTURES))
+    if swim.structure == "condensed" and model != "3d":
+        ck.fail("swim.structure", "condensed is the 3D plate's (the strip's reduced fin checks within 0.07 % of its "
+                                  "full plies): auto or reduced")
     return swim, swimmer

@@ -305,7 +305,7 @@ class CurvedSheetFlow:
     def check(self, last: int) -> dict:
         """The reduced fin against the full plies at the last cycle's largest bend
         (`hyperreduced.check`)."""
-        return _check_large(self, last)
+        return {"structure": "reduced", **_check_large(self, last)}
 
 
 class DeformedLatticeFlow(LatticeFlow):
@@ -327,27 +327,36 @@ class DeformedLatticeFlow(LatticeFlow):
         self.area = case.fin.planform.area
         self.rom, self.rom_info = memo(sys_, ("large lattice", nc, ns, blocks), lambda: _large_rom(
             sys_, lattice_basis(sys_, self.lattice, blocks), self.c, status))
-        self.structure = large_structure3d(sys_, self.lattice, self.rom, case)
-        self.V = self.rom.V
+        self.condensed = sw.structure == "condensed"
+        if self.condensed:
+            from .flow.condensed3d import CondensedStream3D, CondensedStructure3D
+
+            self.structure, Stream = CondensedStructure3D(sys_, self.lattice, self.rom.V, case), CondensedStream3D
+            model = (f"the in-plane displacements and rotations at full order, the deflection on "
+                     f"{self.structure.shapes} shapes")
+        else:
+            self.structure, Stream = large_structure3d(sys_, self.lattice, self.rom, case), DeformedStream3D
+            model = (f"{self.rom_info['linear']} + {self.rom_info['derivatives']} vectors, the force on "
+                     f"{self.rom_info['sample']} elements")
         x_r, y_p, _ = sys_.chord()
         root = outline[np.abs(outline[:, 0]) < 1e-12, 1]
         pivot = np.array([case.fin.pivot[0], case.fin.pivot[1], 0.5 * (root.min() + root.max())])
         rows = int(math.ceil(sw.wake_length * self.c / (U * dt)))
-        self.stream = DeformedStream3D(self.structure, self.lattice, motion, pivot, np.array([x_r, y_p, 0.0]),
-                                       U, case.water_density, dt, sw.wake == "free", sw.leading_edge_suction, rows,
-                                       stream3d.MERGE_AFTER)
+        self.stream = Stream(self.structure, self.lattice, motion, pivot, np.array([x_r, y_p, 0.0]), U,
+                             case.water_density, dt, sw.wake == "free", sw.leading_edge_suction, rows,
+                             stream3d.MERGE_AFTER)
         self.tip_xi = np.array([x_r + self.c, y_p])
         self.describe = (f"lattice of {nc} x {ns} rings on the deformed plate, the wake kept for {sw.wake_length:g} "
-                         f"chords, large deflection ({self.rom_info['linear']} + {self.rom_info['derivatives']} "
-                         f"vectors, the force on {self.rom_info['sample']} elements)")
+                         f"chords, large deflection ({model})")
         self.panels = nc                   # swim.panels' meaning: the rings along the chord
         self.resolution = {"panels": nc, "spanwise_rings": ns, "rings": nc * ns}
         self.aspect_ratio = span ** 2 / case.fin.planform.area
         mid = 0.5 * (root.min() + root.max())
         self.line = np.column_stack([np.linspace(0.0, self.c, 33), np.full(33, mid)])
         self.outline = np.vstack([outline, outline[:1]])
-        self.line_rows = np.stack([r @ self.V for r in sys_.surface_rows(self.line)])
-        self.outline_rows = np.stack([r @ self.V for r in sys_.surface_rows(np.clip(self.outline, None, None))])
+        on = (lambda r: r.toarray()) if self.condensed else (lambda r: r @ self.rom.V)       # the state's rows
+        self.line_rows = np.stack([on(r) for r in sys_.surface_rows(self.line)])
+        self.outline_rows = np.stack([on(r) for r in sys_.surface_rows(self.outline)])
         self.states = []
 
     def frame(self) -> dict:
@@ -369,8 +378,20 @@ class DeformedLatticeFlow(LatticeFlow):
 
     def check(self, last: int) -> dict:
         """The reduced plate against the full one at the last cycle's largest bend
-        (`hyperreduced.check`)."""
-        return _check_large(self, last)
+        (`hyperreduced.check`); the condensed plate has its stretch at full order and no check."""
+        if self.condensed:
+            return {"structure": "condensed", "structure_shapes": self.structure.shapes,
+                    "structure_refreshes": self.stream.refreshes}
+        return {"structure": "reduced", **_check_large(self, last)}
+
+
+def _falls_back(case, fl, attrs: dict) -> bool:
+    """`swim.structure: auto` on a plate whose reduced model's check is above
+    `hyperreduced.ERROR_WARNING`: the swim is run again with the condensed plate."""
+    from .hyperreduced import ERROR_WARNING
+
+    return (case.swim.structure == "auto" and isinstance(fl, DeformedLatticeFlow) and not fl.condensed
+            and attrs["structure_error_estimate"] > ERROR_WARNING)
 
 
 def _large_rom(sys_: System, V1: np.ndarray, length: float, status=None):
@@ -501,7 +522,8 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
     fl = flow_of(case)(sys_, case, U, dt, motion, sw.basis, status=say)
     c, stream, st = fl.c, fl.stream, fl.structure
     tm["basis"] = time.perf_counter() - t0
-    say(f"reduced fin: {st.size} vectors; {fl.describe}; {spc} steps a cycle")
+    condensed = getattr(fl, "condensed", False)
+    say(f"{'condensed plate' if condensed else f'reduced fin: {st.size} vectors'}; {fl.describe}; {spc} steps a cycle")
     keys = ("time",) + fl.series + ("frame_on_elastic", "water_on_elastic")
     rows, tips, means, through, spells = [], [], [], False, []
     shots = set(np.linspace(0, spc, FRAMES, endpoint=False).round().astype(int))
@@ -562,7 +584,7 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
     attrs = {
         "speed": U, "cycles": cycle, "steps_per_cycle": spc, "time_step": dt, **fl.resolution,
         "stream": fl.describe,
-        "basis_size": st.size, "wake": sw.wake, "leading_edge_suction": sw.leading_edge_suction,
+        "basis_size": st.shapes if condensed else st.size, "wake": sw.wake, "leading_edge_suction": sw.leading_edge_suction,
         "friction_model": sw.friction, "reference_area": S, "reference_length": c,
         "mean_thrust": T, "mean_suction": hist["suction"][sel].mean(), "friction": D, "net_thrust": T - D,
         "mean_power": P, "mean_lift": hist["lift"][sel].mean(), "mean_moment": hist["moment"][sel].mean(),
@@ -597,6 +619,18 @@ def run(sys_: System, speed: float | None = None, cycles: int | None = None, ste
         its = np.asarray(stream.iterations[-spc:])
         attrs.update({"newton_iterations": float(its.mean()), "newton_iterations_max": int(its.max())})
         tm["check"] = time.perf_counter() - t2
+        if _falls_back(case, fl, attrs):
+            from .config import with_values
+            from .hyperreduced import ERROR_WARNING
+
+            say(f"the reduced plate's check: its tip {100 * attrs['structure_error_estimate']:.2g} % of its peak from the "
+                f"full plate's, above {100 * ERROR_WARNING:g} %: swimming again with the condensed plate "
+                f"(swim.structure: condensed)")
+            out, again, tm2 = run(sys_, speed, cycles, steps, progress, status,
+                                  with_values(case, {"swim.structure": "condensed"}))
+            again["reduced_structure_error_estimate"] = attrs["structure_error_estimate"]
+            tm2["reduced swim"] = sum(v for k, v in tm.items() if k != "per_step")
+            return out, again, tm2
     out = {"histories": hist, "last_cycle": sel, "frames": frames, "trailing_edge_y": te, "series": fl.series}
     return out, attrs, tm
 

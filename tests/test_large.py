@@ -414,13 +414,14 @@ def assemble_plate_small(s):
 @pytest.fixture(scope="module")
 def plate_a4_large(tmp_path_factory):
     """The shipped 3D A-4L on a coarse plate (0.05 m elements) and lattice (4 rings along the chord),
-    64 steps a cycle, three cycles."""
+    64 steps a cycle, three cycles; the reduced plate (`swim.structure: reduced`: on this coarse
+    plate its check, 1.9 %, would send `auto` to the condensed one)."""
     from fincli.config import load_case
     from fincli.runs import prepare
 
     case = load_case(ROOT / "configs" / "3d" / "A-4L.yaml",
                      {"mesh": {"fin_size": 0.05}, "fin": {"deflection": "large"},
-                      "swim": {"panels": 4, "steps_per_cycle": 64, "cycles": 3}})
+                      "swim": {"panels": 4, "steps_per_cycle": 64, "cycles": 3, "structure": "reduced"}})
     return prepare(case, tmp_path_factory.mktemp("meshes"), water=False).system
 
 
@@ -437,6 +438,44 @@ def test_plate_swims_as_small_at_a_tenth_of_the_kick_and_balances_at_the_seed_ki
     _, a = swim_of(plate_a4_large, "large", 1.0)
     assert a["energy_residual"] < 1e-3
     assert a["structure_error_estimate"] < 0.05
+
+
+def test_condensed_plate_swims_as_small_at_a_tenth_of_the_kick(plate_a4_large):
+    """The plate's in-plane displacements and rotations at full order, its deflection on the
+    reduced basis's w rows (`flow.condensed3d`): at a tenth of the seed kick within 0.5 % of the
+    linear lattice in thrust, power and efficiency (measured 0.13 %, 0.08 %, 0.05 %, closer than
+    the reduced plate's 0.15 %, 0.09 %, 0.06 %), every step converged, and the swim says which
+    structure it used."""
+    from fincli.flow.curved3d import MAX_ITERATIONS
+
+    small = swim_of(plate_a4_large, "small", 0.1)[1]
+    a = swim_of(plate_a4_large, "large", 0.1, structure="condensed")[1]
+    for k in ("mean_thrust", "mean_power", "efficiency"):
+        assert a[k] == pytest.approx(small[k], rel=5e-3), k
+    assert a["structure"] == "condensed" and "structure_error_estimate" not in a
+    assert a["newton_iterations_max"] < MAX_ITERATIONS
+    assert 0 < a["basis_size"] <= 62                    # the deflection's shapes: the reduced basis's w rows
+
+
+def test_auto_structure_swims_again_condensed_where_the_reduced_check_fails(plate_a4_large, monkeypatch):
+    """`swim.structure: auto`: the reduced plate first; where its check is above
+    hyperreduced.ERROR_WARNING the swim is run again condensed, and keeps the reduced check that
+    sent it there (the threshold lowered to 0 here, so that a tenth of the kick, where the check
+    passes, takes that path; at 1, the reduced swim stands)."""
+    from fincli import hyperreduced, swim
+
+    k = swim.kick(plate_a4_large.case)
+    case = with_values(plate_a4_large.case, {"swim.structure": "auto",
+                                             "swim.kinematics.heave_amplitude": 0.1 * k.heave_amplitude,
+                                             "swim.kinematics.pitch_amplitude": 0.1 * k.pitch_amplitude})
+    reduced = swim.run(plate_a4_large, case=case)[1]
+    assert reduced["structure"] == "reduced" and reduced["structure_error_estimate"] < hyperreduced.ERROR_WARNING
+    monkeypatch.setattr(hyperreduced, "ERROR_WARNING", 0.0)
+    a = swim.run(plate_a4_large, case=case)[1]
+    assert a["structure"] == "condensed"
+    assert a["reduced_structure_error_estimate"] == pytest.approx(reduced["structure_error_estimate"], rel=1e-12)
+    condensed = swim_of(plate_a4_large, "large", 0.1, structure="condensed")[1]
+    assert a["mean_thrust"] == condensed["mean_thrust"]
 
 
 def test_plate_start_up_that_left_newtons_reach_is_backtracked(tmp_path):

@@ -279,6 +279,9 @@ BAD = [
     ("swim: {leading_edge_suction: 1}\n", "swim.leading_edge_suction", "true or false"),
     ("swim: {wake_length: 0}\n", "swim.wake_length", "> 0"),
     ("swim: {basis: 0}\n", "swim.basis", ">= 1"),
+    ("swim: {structure: full}\n", "swim.structure", "condensed"),
+    ("swim: {structure: null}\n", "swim.structure", "reduced"),
+    ("swim: {structure: condensed}\n", "swim.structure", "the 3D plate's"),
     ("swim: {sped: 2}\n", "swim.sped", "did you mean 'speed'"),
     ("water: {viscosity: 0}\n", "water.viscosity", "> 0"),
 ]
@@ -294,7 +297,7 @@ def test_bad_swim_config(text, key, words):
 def test_bad_swim_options_are_one_line(tmp_path):
     cfg = ROOT / "configs" / "A-2L.yaml"
     for args, key in ((["--speed", "0"], "swim.speed"), (["--cycles", "0"], "swim.cycles"),
-                      (["--wake", "loose"], "swim.wake")):
+                      (["--wake", "loose"], "swim.wake"), (["--structure", "full"], "swim.structure")):
         r = fin("swim", cfg, "-o", tmp_path / "x.h5", *args)
         assert r.returncode == 2 and key in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
         assert not (tmp_path / "x.h5").exists()

@@ -28,8 +28,13 @@ def moved(a: float, b: float) -> str:
 
 
 
-def _checked(err: float) -> str:
-    """The check's error in per cent, marked ! above the reduced fin's range."""
+def _checked(attrs: dict) -> str:
+    """The check's error in per cent, marked ! above the reduced fin's range; a condensed plate's
+    swim (`swim.structure`) says so, with the reduced plate's check that sent it there."""
+    if attrs.get("structure") == "condensed":
+        was = attrs.get("reduced_structure_error_estimate")
+        return "condensed" + (f" (reduced {100 * was:.2g} %)" if was is not None else "")
+    err = attrs.get("structure_error_estimate", np.nan)
     return f"{100 * err:.2g} %" + (" !" if err > ERROR_WARNING else "")
 
 
@@ -54,10 +59,13 @@ def small_and_large(small: list[ResultCase], large: list[ResultCase], out: Path)
                      f"| {a['net_thrust']:.3g} | {b['net_thrust']:.3g} | {moved(a['net_thrust'], b['net_thrust'])} | "
                      f"{a['mean_power']:.3g} | {b['mean_power']:.3g} | {moved(a['mean_power'], b['mean_power'])} | "
                      f"{1e3 * a['tip_peak']:.0f} | {1e3 * b['tip_peak']:.0f} | {rs[c.name]} | {rl[d.name]} | "
-                     f"{_checked(b.get('structure_error_estimate', np.nan))} |")
+                     f"{_checked(b)} |")
     lines += ["", "large's check: the reduced fin's tip against the full model's under the same loads at the last "
-              "cycle's largest bend."]
-    outside = [d.name for _, d in pairs if d.swim["attrs"].get("structure_error_estimate", 0.0) > ERROR_WARNING]
+              "cycle's largest bend. condensed: the reduced plate's check was above "
+              f"{100 * ERROR_WARNING:g} %, and the swim was run again with the plate's in-plane displacements and "
+              "rotations at full order (`swim.structure: condensed`, docs/large-deflection.md)."]
+    outside = [d.name for _, d in pairs if d.swim["attrs"].get("structure") != "condensed"
+               and d.swim["attrs"].get("structure_error_estimate", 0.0) > ERROR_WARNING]
     if outside:
         lines += ["", f"**Outside the reduced fin's range** (check above {100 * ERROR_WARNING:g} %, marked !): "
                   f"{', '.join(outside)}. Their large-deflection numbers are not a model of the full plies, and "
