@@ -86,8 +86,10 @@ results/3d/%-3d.h5: configs/3d/%.yaml configs/3d/base.yaml $(SRC3D) | $(STAMP)
 	$(BIN)/fin dynamic $< -o $@
 	$(BIN)/fin swim $< -o $@
 
+# the condensed plate for every layup: the reduced one's passing check (A-4L 0.52 %) still leaves
+# its efficiency 1.9 % off the condensed plate's, as much as large deflection moves it
 results/3d/large/%-3d.h5: configs/3d/%.yaml configs/3d/base.yaml $(SRC3D) | $(STAMP)
-	$(BIN)/fin swim $< --deflection large -o $@
+	$(BIN)/fin swim $< --deflection large --structure condensed -o $@
 
 results/3d/free/%-3d.h5: configs/3d/%.yaml configs/3d/base.yaml $(SRC3D) | $(STAMP)
 	$(BIN)/fin swim $< --wake free -o $@

@@ -478,6 +478,17 @@ def test_auto_structure_swims_again_condensed_where_the_reduced_check_fails(plat
     assert a["mean_thrust"] == condensed["mean_thrust"]
 
 
+def test_report_names_the_structure_of_a_large_swim():
+    """The report's large table: a reduced swim's check in per cent, marked ! above the reduced
+    fin's range; a condensed swim says so, with the reduced check that sent it there if any."""
+    from fincli.report.large import _checked
+
+    assert _checked({"structure": "reduced", "structure_error_estimate": 0.0052}) == "0.52 %"
+    assert _checked({"structure": "reduced", "structure_error_estimate": 0.49}) == "49 % !"
+    assert _checked({"structure": "condensed", "reduced_structure_error_estimate": 0.49}) == "condensed (reduced 49 %)"
+    assert _checked({"structure": "condensed"}) == "condensed"
+
+
 def test_plate_start_up_that_left_newtons_reach_is_backtracked(tmp_path):
     """The shipped 3D B-2L (the softest layup's tip, 90 deg plies only) with large deflection at
     its 128 steps a cycle: the seventh step's first Newton iterate, from a fast start-up and a
