@@ -440,12 +440,14 @@ def test_plate_swims_as_small_at_a_tenth_of_the_kick_and_balances_at_the_seed_ki
     assert a["structure_error_estimate"] < 0.05
 
 
-def test_condensed_plate_swims_as_small_at_a_tenth_of_the_kick(plate_a4_large):
+def test_condensed_plate_swims_as_small_at_a_tenth_of_the_kick_and_balances_at_the_seed_kick(plate_a4_large):
     """The plate's in-plane displacements and rotations at full order, its deflection on the
     reduced basis's w rows (`flow.condensed3d`): at a tenth of the seed kick within 0.5 % of the
     linear lattice in thrust, power and efficiency (measured 0.13 %, 0.08 %, 0.05 %, closer than
     the reduced plate's 0.15 %, 0.09 %, 0.06 %), every step converged, and the swim says which
-    structure it used."""
+    structure it used; at the seed kick every step converges and the elastic energy balances
+    over the cycle (1e-3 of the power; measured 5.8e-5 on this coarse plate, 9.6e-7 on the
+    shipped A-5L)."""
     from fincli.flow.curved3d import MAX_ITERATIONS
 
     small = swim_of(plate_a4_large, "small", 0.1)[1]
@@ -455,6 +457,9 @@ def test_condensed_plate_swims_as_small_at_a_tenth_of_the_kick(plate_a4_large):
     assert a["structure"] == "condensed" and "structure_error_estimate" not in a
     assert a["newton_iterations_max"] < MAX_ITERATIONS
     assert 0 < a["basis_size"] <= 62                    # the deflection's shapes: the reduced basis's w rows
+    seed = swim_of(plate_a4_large, "large", 1.0, structure="condensed")[1]
+    assert seed["newton_iterations_max"] < MAX_ITERATIONS
+    assert seed["energy_residual"] < 1e-3
 
 
 def test_auto_structure_swims_again_condensed_where_the_reduced_check_fails(plate_a4_large, monkeypatch):
