@@ -519,8 +519,10 @@ SWIM_INCIDENCE = 20.0          # degrees: beyond it the swim warns that attached
 
 def format_swim_summary(name: str, a: dict, units: dict) -> str:
     F, P = units["force"], units["power"]
-    lines = [f"{name}: {a['cycles']} cycles of {a['steps_per_cycle']} steps (dt {a['time_step']:.4g} s), reduced fin "
-             f"of {a['basis_size']} vectors, {a['stream']}; last cycle:",
+    fin = (f"the plate at full order but its deflection ({a['basis_size']} shapes)" if a.get("structure") == "condensed"
+           else f"reduced fin of {a['basis_size']} vectors")
+    lines = [f"{name}: {a['cycles']} cycles of {a['steps_per_cycle']} steps (dt {a['time_step']:.4g} s), {fin}, "
+             f"{a['stream']}; last cycle:",
              f"  mean thrust     {a['mean_thrust']:>11.4g} {F}   (leading-edge suction {a['mean_suction']:.4g} {F}"
              + ("" if a["leading_edge_suction"] else ", not counted") + ")",
              f"  friction        {a['friction']:>11.4g} {F}   (C_f {a['friction_coefficient']:.4g}, {a['friction_model']})",
@@ -551,8 +553,6 @@ def format_swim_summary(name: str, a: dict, units: dict) -> str:
         newton = (f"  large deflection: {a['newton_iterations']:.2f} Newton iterations a step (at most "
                   f"{a['newton_iterations_max']}); ")
         if a.get("structure") == "condensed":
-            lines[0] = lines[0].replace(f"reduced fin of {a['basis_size']} vectors", "the plate at full order but "
-                                        f"its deflection ({a['basis_size']} shapes)")
             was = a.get("reduced_structure_error_estimate")
             lines.insert(-1, newton + "the plate's in-plane displacements and rotations at full order (swim.structure: "
                          "condensed" + (f"; the reduced plate's check was {100 * was:.2g} %" if was is not None else "")

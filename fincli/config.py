@@ -204,6 +204,11 @@ class Dynamic:
     solver: str = "reduced"      # reduced | full
     tolerance: float = 1e-5      # reduced: output error against each series' peak
 
+    def rayleigh(self, M, K):
+        """The Rayleigh damping damping_mass M + damping_stiffness K of M and K (full or reduced),
+        or None where both coefficients are 0."""
+        return self.damping_mass * M + self.damping_stiffness * K if (self.damping_mass or self.damping_stiffness) else None
+
 
 @dataclass(frozen=True)
 class StaticLoads:

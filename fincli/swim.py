@@ -122,7 +122,7 @@ def _reduced(sys_: System, loads: np.ndarray, blocks: int, case=None):
     V = krylov_basis(sys_, loads, blocks)
     d = (case or sys_.case).dynamic
     Mr, Kr = V.T @ (sys_.M @ V), V.T @ (sys_.K @ V)
-    Cr = d.damping_mass * Mr + d.damping_stiffness * Kr if (d.damping_mass or d.damping_stiffness) else None
+    Cr = d.rayleigh(Mr, Kr)
     ix, iy = sys_.tip_dofs()
     return V, (0.5 * (Mr + Mr.T), Cr, 0.5 * (Kr + Kr.T), V.T @ sys_.fs_basis.T, V[[ix, iy]])
 

@@ -63,11 +63,10 @@ class CondensedStructure3D:
     terms); tip (2, n)."""
 
     def __init__(self, sys_, lattice, V: np.ndarray, case):
-        d = case.dynamic
         self.large = sys_.large()
         self.n = sys_.n_u
-        self.M, K = sys_.M.tocsr(), sys_.K.tocsr()
-        self.C = (d.damping_mass * self.M + d.damping_stiffness * K).tocsr() if (d.damping_mass or d.damping_stiffness) else None
+        self.M = sys_.M.tocsr()
+        self.C = case.dynamic.rayleigh(self.M, sys_.K.tocsr())
         Mxy, MJ = sys_.frame_masses()
         self.MJ, self.Mxy = (0.5 * (MJ - MJ.T)).tocsr(), (0.5 * (Mxy + Mxy.T)).tocsr()   # as the reduced plate's
         self.F = np.asarray(sys_.fs_basis).T
@@ -108,7 +107,6 @@ class CondensedStream3D(DeformedStream3D):
         st = self.structure
         Ws = sp.csr_matrix(self.Wseg)
         st.srows["seg"] = [(Ws @ r).tocsr() for r in st.srows["corners"]]
-        self.m = st.n
         self.factors = None
         self.refreshes = 0
 

@@ -130,7 +130,7 @@ def large_structure(sys_, sheet: Sheet, rom, case) -> LargeStructure:
     d = case.dynamic
     Mr = V.T @ (sys_.M @ V)
     Kr = np.eye(V.shape[1])
-    Cr = d.damping_mass * Mr + d.damping_stiffness * Kr if (d.damping_mass or d.damping_stiffness) else None
+    Cr = d.rayleigh(Mr, Kr)
     MJ = V.T @ (sys_.M @ _quarter(V))
     ix, iy = sys_.tip_dofs()
 

@@ -389,7 +389,7 @@ def large_structure3d(sys_, lattice, rom, case) -> LargeStructure3D:
     V = rom.V
     d = case.dynamic
     Mr = V.T @ (sys_.M @ V)
-    Cr = d.damping_mass * Mr + d.damping_stiffness * np.eye(V.shape[1]) if (d.damping_mass or d.damping_stiffness) else None
+    Cr = d.rayleigh(Mr, np.eye(V.shape[1]))
     Mxy, MJ = sys_.frame_masses()
     MJr = V.T @ (MJ @ V)
 
